@@ -1,0 +1,240 @@
+r"""The bit-level kernel: binary matrices and the paper's operations on them.
+
+Binary matrices are numpy arrays of ``bool``.  Following Section 2.1 of the paper,
+for binary :math:`X, \hat X, Z`
+
+.. math::
+
+    X + \hat X := \mathrm{Struct}(X + \hat X), \qquad
+    XZ := \mathrm{Struct}(XZ), \qquad
+    X \le \hat X \iff X(i,j) \le \hat X(i,j)\ \forall i, j.
+
+Every QI method in qigraph goes through :func:`product` and :func:`excess`.
+
+The boolean product is computed exactly: the 0/1 operands are multiplied in
+``float32`` by BLAS, so each entry of the result is the *count* of index pairs
+with ``X[i,l] = Y[l,j] = 1``.  Counts are integers no larger than the inner
+dimension, and ``float32`` represents every integer up to :math:`2^{24}` exactly,
+whatever the order of summation; the inner dimension is cut into chunks of at
+most :data:`EXACT_CHUNK` so the bound always holds.  The test ``count > 0`` is
+then exact: there is no tolerance anywhere in this module.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+__all__ = [
+    "EXACT_CHUNK",
+    "as_binary",
+    "struct",
+    "product",
+    "operand",
+    "chain",
+    "add",
+    "leq",
+    "excess",
+    "identity",
+    "power",
+]
+
+EXACT_CHUNK = 1 << 24
+"""Largest inner dimension of one float32 product whose counts are exact."""
+
+
+def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = None) -> np.ndarray:
+    """Validate a binary matrix and return it as a new 2-D ``bool`` array.
+
+    Parameters
+    ----------
+    value : array_like
+        Nested lists or an array of 0/1 integers or booleans.
+    key : str
+        Name used in the error message.
+    shape : tuple of int, optional
+        The required shape.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``value`` is not a 2-D array of zeros and ones of the right shape.
+
+    Examples
+    --------
+    >>> as_binary([[0, 1], [1, 0]])
+    array([[False,  True],
+           [ True, False]])
+    >>> as_binary([[0, 2]], key="S")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: S: expected entries 0 or 1, found 2 at [0, 1]
+    """
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):
+        raise InvalidInputError(key, expected="a rectangular matrix", found="ragged rows") from None
+    if arr.dtype == object or arr.ndim != 2:
+        raise InvalidInputError(
+            key, expected="a 2-D matrix of 0/1", found=_describe(value, arr)
+        ) from None
+    if shape is not None and arr.shape != tuple(shape):
+        raise InvalidInputError(key, expected=f"shape {tuple(shape)}", found=f"shape {arr.shape}")
+    if arr.dtype == bool:
+        return arr.copy()
+    if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        raise InvalidInputError(key, expected="entries 0 or 1", found=f"dtype {arr.dtype}")
+    bad = (arr != 0) & (arr != 1)
+    if bad.any():
+        i, j = map(int, np.argwhere(bad)[0])
+        raise InvalidInputError(key, expected="entries 0 or 1", found=f"{arr[i, j].item()!r} at [{i}, {j}]")
+    return arr == 1
+
+
+def _describe(value, arr: np.ndarray) -> str:
+    if arr.dtype == object:
+        return "non-numeric or ragged entries"
+    return f"a {arr.ndim}-D array" if arr.ndim != 2 else f"{type(value).__name__}"
+
+
+def struct(Y) -> np.ndarray:
+    r"""Return :math:`\mathrm{Struct}(Y)`, the pattern of nonzero entries of ``Y``.
+
+    ``Y`` is taken exactly as given: an entry is nonzero when it compares unequal
+    to zero.  Use :class:`qigraph.Plant` for patterns of Markov parameters, which
+    are computed in exact arithmetic.
+
+    Examples
+    --------
+    >>> struct([[0, 2], [-1, 0]])
+    array([[False,  True],
+           [ True, False]])
+    """
+    return np.asarray(Y) != 0
+
+
+def product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    r"""Boolean product :math:`XY := \mathrm{Struct}(XY)` of two binary matrices.
+
+    Examples
+    --------
+    >>> X = np.array([[1, 0], [1, 1]], bool)
+    >>> product(X, X).astype(int)
+    array([[1, 0],
+           [1, 1]])
+    """
+    X = X if _is_operand(X) else np.asarray(X, dtype=bool)
+    Y = Y if _is_operand(Y) else np.asarray(Y, dtype=bool)
+    inner = X.shape[-1]
+    if inner == 0 or X.shape[0] == 0 or Y.shape[-1] == 0:
+        return np.zeros((X.shape[0], Y.shape[-1]), dtype=bool)
+    if inner <= EXACT_CHUNK:
+        return (operand(X) @ operand(Y)) > 0
+    out = np.zeros((X.shape[0], Y.shape[-1]), dtype=bool)
+    for start in range(0, inner, EXACT_CHUNK):
+        stop = start + EXACT_CHUNK
+        out |= product(X[:, start:stop], Y[start:stop])
+    return out
+
+
+def operand(X: np.ndarray) -> np.ndarray:
+    """``X`` as a float32 0/1 operand of :func:`product`, to convert once and reuse.
+
+    :func:`product` accepts bool arrays and the float32 arrays this returns.
+
+    Examples
+    --------
+    >>> operand(np.eye(2, dtype=bool)).dtype
+    dtype('float32')
+    """
+    return X if _is_operand(X) else np.asarray(X, dtype=bool).astype(np.float32)
+
+
+def _is_operand(X) -> bool:
+    return isinstance(X, np.ndarray) and X.dtype == np.float32
+
+
+def chain(*factors: np.ndarray) -> np.ndarray:
+    """Boolean product of several binary matrices, left to right.
+
+    Examples
+    --------
+    >>> S = np.array([[1, 0], [0, 1]], bool)
+    >>> D = np.array([[0, 1], [0, 0]], bool)
+    >>> chain(S, D, S).astype(int)
+    array([[0, 1],
+           [0, 0]])
+    """
+    out = factors[0]
+    for factor in factors[1:]:
+        out = product(out, factor)
+    return np.asarray(out, dtype=bool)
+
+
+def add(matrices: Iterable[np.ndarray]) -> np.ndarray:
+    """Boolean sum (entrywise or) of binary matrices of one shape.
+
+    Examples
+    --------
+    >>> add([np.eye(2, dtype=bool), np.ones((2, 2), bool)]).all()
+    np.True_
+    """
+    it = iter(matrices)
+    out = np.array(next(it), dtype=bool)
+    for m in it:
+        out |= m
+    return out
+
+
+def leq(X: np.ndarray, Y: np.ndarray) -> bool:
+    r"""Return whether :math:`X \le Y` entrywise.
+
+    Examples
+    --------
+    >>> leq(np.eye(2, dtype=bool), np.ones((2, 2), bool))
+    True
+    """
+    return not excess(X, Y).any()
+
+
+def excess(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    r"""Entries where :math:`X` exceeds :math:`Y`: ``X & ~Y``.
+
+    These are the entries that make :math:`X \nleq Y`.
+
+    Examples
+    --------
+    >>> np.argwhere(excess(np.ones((2, 2), bool), np.eye(2, dtype=bool))).tolist()
+    [[0, 1], [1, 0]]
+    """
+    return np.asarray(X, dtype=bool) & ~np.asarray(Y, dtype=bool)
+
+
+def identity(n: int) -> np.ndarray:
+    """The binary identity matrix :math:`I_n`."""
+    return np.eye(n, dtype=bool)
+
+
+def power(Z: np.ndarray, r: int) -> np.ndarray:
+    r"""Boolean power :math:`Z^r`, with :math:`Z^0 = I`.
+
+    Examples
+    --------
+    >>> Z = np.array([[1, 0, 0], [1, 1, 0], [0, 1, 1]], bool)
+    >>> power(Z, 2).astype(int)
+    array([[1, 0, 0],
+           [1, 1, 0],
+           [1, 1, 1]])
+    """
+    out = identity(Z.shape[0])
+    base = np.asarray(Z, dtype=bool)
+    while r:
+        if r & 1:
+            out = product(out, base)
+        r >>= 1
+        if r:
+            base = product(base, base)
+    return out

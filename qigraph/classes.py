@@ -1,0 +1,270 @@
+r"""Builders of the paper's classes of information structures and their reduced tests.
+
+=========================== ===================================================== ==============
+type                        :math:`S_{k,j}`                                       reduced test
+=========================== ===================================================== ==============
+``sensing``                 :math:`S`                                             Corollary 1
+``sensing-communication``   :math:`Z^{\min(\mathcal D(Z), k-j)} S`                 Corollary 2
+``delays``                  :math:`S_{k,l}(a,b) = 1 \iff l \le k - d_{ab}`        none
+``time-varying-delays``     :math:`S_{k,l}(a,b) = 1 \iff l \le k - e_{ab}(k)`     none
+=========================== ===================================================== ==============
+
+The reduced tests are the paper's corollaries *with the horizon taken into account*:
+Corollary 1 as printed asks :math:`S\Delta_g S \le S` for every :math:`g \le n-1`, but
+Theorem 1 only involves :math:`g \le N-2`; for :math:`N \le n` the printed test is
+stricter than QI (see ``docs/theory.rst``).  Here :math:`g` runs to
+:math:`\min(n, N-1) - 1`, which is exact for every horizon.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import binary
+from .errors import InvalidInputError
+from .report import Violation
+from .structure import InformationStructure
+
+__all__ = [
+    "sensing",
+    "sensing_communication",
+    "delays",
+    "time_varying_delays",
+    "communication_diameter",
+    "REDUCED_TESTS",
+]
+
+INF = math.inf
+
+
+def sensing(S, *, horizon: int) -> InformationStructure:
+    r"""Fixed sensing topology: :math:`S_{k,j} = S` for all :math:`0 \le j \le k \le N-1`.
+
+    Examples
+    --------
+    >>> st = sensing([[1, 0], [1, 1]], horizon=2)
+    >>> st.kind, st.block(1, 0).astype(int).tolist()
+    ('sensing', [[1, 0], [1, 1]])
+    """
+    S = binary.as_binary(S, key="S")
+    m, p = S.shape
+    N = _horizon(horizon)
+    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    for k in range(N):
+        for j in range(k + 1):
+            stacked[k * m:(k + 1) * m, j * p:(j + 1) * p] = S
+    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind="sensing",
+                                parameters={"S": S})
+
+
+def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
+    r"""Sensing topology :math:`S` with communication :math:`Z` (Lemma 3).
+
+    :math:`Z(i, l) = 1` iff controller :math:`i` hears controller :math:`l` each step;
+    the diagonal is taken as 1 (memory).  Then
+    :math:`S_{k,j} = Z^{\min(\mathcal D(Z), k-j)} S`, where :math:`\mathcal D(Z)` is
+    :func:`communication_diameter`.
+
+    Examples
+    --------
+    >>> st = sensing_communication([[1, 0], [0, 1]], [[1, 1], [0, 1]], horizon=3)
+    >>> st.parameters["diameter"], st.block(2, 2).astype(int).tolist()
+    (1, [[1, 0], [0, 1]])
+    >>> st.block(2, 1).astype(int).tolist()
+    [[1, 1], [0, 1]]
+    """
+    S = binary.as_binary(S, key="S")
+    m, p = S.shape
+    Z = binary.as_binary(Z, key="Z", shape=(m, m)) | binary.identity(m)
+    N = _horizon(horizon)
+    D = communication_diameter(Z)
+    powers = [binary.product(binary.power(Z, min(D, r)), S) for r in range(N)]
+    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    for k in range(N):
+        for j in range(k + 1):
+            stacked[k * m:(k + 1) * m, j * p:(j + 1) * p] = powers[k - j]
+    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p,
+                                kind="sensing-communication",
+                                parameters={"S": S, "Z": Z, "diameter": D})
+
+
+def delays(d, *, horizon: int) -> InformationStructure:
+    r"""Fixed delays: :math:`S_{k,l}(a,b) = 1` iff :math:`l \le k - d_{ab}`.
+
+    ``d`` is an ``(m, p)`` matrix of integers :math:`\ge 0` or ``"inf"`` (never known).
+
+    Examples
+    --------
+    >>> st = delays([[0, 1], ["inf", 2]], horizon=3)
+    >>> st.block(2, 0).astype(int).tolist(), st.block(2, 1).astype(int).tolist()
+    ([[1, 1], [0, 1]], [[1, 1], [0, 0]])
+    """
+    N = _horizon(horizon)
+    dd = _delay_matrix(d, key="delays")
+    return _from_delays([dd] * N, horizon=N, kind="delays", parameters={"delays": dd})
+
+
+def time_varying_delays(e, *, horizon: int) -> InformationStructure:
+    r"""Time-varying delays: :math:`S_{k,l}(a,b) = 1` iff :math:`l \le k - e_{ab}(k)`.
+
+    ``e`` is a list of :math:`N` matrices :math:`e(0), \dots, e(N-1)`, each ``(m, p)``
+    with integers :math:`\ge 0` or ``"inf"``.
+
+    Examples
+    --------
+    >>> st = time_varying_delays([[[0]], [[1]], [[0]]], horizon=3)
+    >>> [st.block(1, j)[0, 0].item() for j in range(2)]
+    [True, False]
+    """
+    N = _horizon(horizon)
+    if not isinstance(e, list | tuple | np.ndarray) or len(e) != N:
+        raise InvalidInputError("delays", expected=f"a list of {N} delay matrices (one per k)",
+                                found=f"{len(e) if hasattr(e, '__len__') else type(e).__name__}"
+                                + (" matrices" if hasattr(e, "__len__") else ""))
+    mats = [_delay_matrix(ek, key=f"delays[{k}]") for k, ek in enumerate(e)]
+    shapes = {m.shape for m in mats}
+    if len(shapes) > 1:
+        raise InvalidInputError("delays", expected="matrices of one shape",
+                                found=f"shapes {sorted(shapes)}")
+    return _from_delays(mats, horizon=N, kind="time-varying-delays",
+                        parameters={"delays": mats})
+
+
+def communication_diameter(Z) -> int:
+    r""":math:`\mathcal D(Z)`: the least :math:`r` with :math:`Z^r = Z^{r+1}`, for
+    :math:`Z \ge I`.
+
+    This is the definition in the paper's source (commented out beside Definition 4)
+    and the longest shortest path, counted in edges, between two nodes of the graph of
+    :math:`Z` (:func:`qigraph.graph.diameter` computes it that way).  It is the index
+    at which the powers stop growing, which is what Lemma 3 needs.  Definition 4's
+    wording, "the largest number of nodes" of a path, would count one more; any value
+    at least this one gives the same :math:`S_{k,j}`.
+
+    Examples
+    --------
+    >>> communication_diameter([[1, 0, 0], [1, 1, 0], [0, 1, 1]])
+    2
+    >>> communication_diameter([[1, 0], [0, 1]])
+    0
+    """
+    Z = binary.as_binary(Z, key="Z")
+    Z = Z | binary.identity(Z.shape[0])
+    r, P = 0, binary.identity(Z.shape[0])
+    while True:
+        nxt = binary.product(P, Z)
+        if np.array_equal(nxt, P):
+            return r
+        P, r = nxt, r + 1
+
+
+# -- reduced tests ----------------------------------------------------------------------
+
+def sensing_test(structure: InformationStructure, deltas, *, n: int
+                 ) -> tuple[int, list[Violation]]:
+    r"""Corollary 1 with the horizon: :math:`S \Delta_g S \le S` for
+    :math:`0 \le g \le \min(n, N-1) - 1`.
+
+    A violation of :math:`S\Delta_g S \le S` at :math:`(a, b)` is the Theorem 1
+    violation :math:`(k, h, g, j) = (g+1, g+1, g, 0)`.
+
+    Returns
+    -------
+    inequalities : int
+    violations : list of Violation
+    """
+    S = structure.parameters["S"]
+    count = min(n, structure.horizon - 1)
+    out = []
+    for g in range(count):
+        out += _violations(S, deltas[g], S, S, k=g + 1, g=g)
+    return count, out
+
+
+def sensing_communication_test(structure: InformationStructure, deltas, *, n: int
+                               ) -> tuple[int, list[Violation]]:
+    r"""Corollary 2: :math:`S \Delta_g Z^r S \le Z^{g+r+1} S` for
+    :math:`0 \le g \le n-1`, :math:`0 \le r \le \mathcal D(Z)`, :math:`g + r \le N-2`.
+
+    A violation at :math:`(g, r)` is the Theorem 1 violation
+    :math:`(k, h, g, j) = (g+r+1, g+r+1, g, 0)`.
+    """
+    S, Z, D = (structure.parameters[key] for key in ("S", "Z", "diameter"))
+    N = structure.horizon
+    ZrS = [binary.product(binary.power(Z, r), S) for r in range(N)]
+    count, out = 0, []
+    for g in range(min(n, N - 1)):
+        for r in range(min(D, N - 2 - g) + 1):
+            count += 1
+            out += _violations(S, deltas[g], ZrS[r], ZrS[g + r + 1], k=g + r + 1, g=g)
+    return count, out
+
+
+def _violations(S, delta, X, bound, *, k: int, g: int) -> list[Violation]:
+    r"""Violations of :math:`S \Delta_g X \le` ``bound``, as Theorem 1 tuples with
+    :math:`h = k` and :math:`j = 0`."""
+    left = binary.product(S, delta)
+    out = []
+    for a, b in np.argwhere(binary.excess(binary.product(left, X), bound)):
+        d = int(np.flatnonzero(left[a] & X[:, b])[0])
+        c = int(np.flatnonzero(S[a] & delta[:, d])[0])
+        out.append(Violation(k=k, h=k, g=g, j=0, a=int(a), c=c, d=d, b=int(b)))
+    return out
+
+
+REDUCED_TESTS = {
+    "sensing": sensing_test,
+    "sensing-communication": sensing_communication_test,
+}
+"""Reduced tests by class: ``test(structure, deltas, *, n) -> (count, violations)``."""
+
+
+# -- helpers ----------------------------------------------------------------------------
+
+def _horizon(horizon) -> int:
+    if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
+        raise InvalidInputError("horizon", expected="an integer >= 1", found=repr(horizon))
+    return int(horizon)
+
+
+def _delay_matrix(d, *, key: str) -> np.ndarray:
+    if isinstance(d, np.ndarray):
+        rows = d.tolist()
+    elif isinstance(d, list | tuple) and all(isinstance(r, list | tuple) for r in d):
+        rows = [list(r) for r in d]
+    else:
+        raise InvalidInputError(key, expected="a matrix of delays (a list of rows)",
+                                found=type(d).__name__)
+    widths = {len(r) for r in rows}
+    if len(rows) == 0 or len(widths) != 1 or 0 in widths:
+        raise InvalidInputError(key, expected="a non-empty rectangular matrix",
+                                found=f"row lengths {sorted(widths)}")
+    out = np.empty((len(rows), widths.pop()), dtype=float)
+    for i, row in enumerate(rows):
+        for j, x in enumerate(row):
+            out[i, j] = _delay(x, key=f"{key}[{i}][{j}]")
+    out.flags.writeable = False
+    return out
+
+
+def _delay(x, *, key: str) -> float:
+    if isinstance(x, str) and x.strip().lower() in ("inf", "infinity"):
+        return INF
+    if isinstance(x, float) and x == INF:
+        return INF
+    if isinstance(x, int | np.integer) and not isinstance(x, bool) and x >= 0:
+        return float(x)
+    raise InvalidInputError(key, expected='an integer >= 0 or "inf"', found=repr(x))
+
+
+def _from_delays(mats, *, horizon: int, kind: str, parameters: dict) -> InformationStructure:
+    m, p = mats[0].shape
+    N = horizon
+    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    for k in range(N):
+        for l in range(k + 1):  # noqa: E741 - the paper's l
+            stacked[k * m:(k + 1) * m, l * p:(l + 1) * p] = l <= k - mats[k]
+    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind=kind,
+                                parameters=parameters)

@@ -1,0 +1,61 @@
+"""Exceptions raised by qigraph.
+
+Every error about bad input is an :class:`InvalidInputError`, a subclass of the
+builtin :class:`ValueError`, that names where the input came from, the key that is
+wrong, what was expected and what was found.  The command line turns it into one
+line and exit code 2.
+"""
+
+from __future__ import annotations
+
+__all__ = ["QIGraphError", "InvalidInputError"]
+
+
+class QIGraphError(Exception):
+    """Base class of every exception qigraph raises on purpose."""
+
+
+class InvalidInputError(QIGraphError, ValueError):
+    """An input does not meet its contract.
+
+    Parameters
+    ----------
+    key : str
+        Dotted path of the offending item, e.g. ``"plant.B"`` or
+        ``"structure.blocks[2].S"``.
+    expected : str
+        What the contract asks for.
+    found : str
+        What was given instead.
+    source : str, optional
+        The file (or other origin) of the input; ``None`` for Python objects.
+
+    Examples
+    --------
+    >>> err = InvalidInputError("plant.B", expected="3 rows", found="2 rows", source="ex.toml")
+    >>> str(err)
+    'ex.toml: plant.B: expected 3 rows, found 2 rows'
+    >>> isinstance(err, ValueError)
+    True
+    """
+
+    def __init__(self, key: str, *, expected: str, found: str, source: str | None = None):
+        self.key = key
+        self.expected = expected
+        self.found = found
+        self.source = source
+        where = f"{source}: " if source else ""
+        super().__init__(f"{where}{key}: expected {expected}, found {found}")
+
+    def within(self, *, prefix: str = "", source: str | None = None) -> InvalidInputError:
+        """Return the same error seen from an enclosing context.
+
+        Examples
+        --------
+        >>> InvalidInputError("B", expected="x", found="y").within(prefix="plant", source="f")
+        InvalidInputError('f: plant.B: expected x, found y')
+        """
+        key = f"{prefix}.{self.key}" if prefix and self.key else (prefix or self.key)
+        return InvalidInputError(
+            key, expected=self.expected, found=self.found, source=source or self.source
+        )

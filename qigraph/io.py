@@ -1,0 +1,347 @@
+"""Problem files (TOML or JSON, one tree) and the :class:`Problem` they describe.
+
+Files are read exactly as written: a float literal such as ``0.1`` is parsed straight
+to ``Fraction(1, 10)`` (tomllib and json call a ``parse_float`` hook with the literal's
+text), strings such as ``"1/3"`` are exact rationals, and nothing passes through a
+binary float.  See ``docs/file-format.rst`` for the format.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from . import classes
+from .errors import InvalidInputError
+from .plant import Plant
+from .rational import format_rational
+from .structure import InformationStructure
+
+__all__ = ["Problem", "load", "loads", "dump"]
+
+STRUCTURE_TYPES = {
+    "blocks": ("blocks",),
+    "sensing": ("S",),
+    "sensing-communication": ("S", "Z"),
+    "delays": ("delays",),
+    "time-varying-delays": ("delays",),
+}
+"""Each structure type and its fields (besides ``type`` and ``horizon``)."""
+
+
+class Problem:
+    """A plant with an information structure, as in a problem file.
+
+    Parameters
+    ----------
+    plant : Plant
+    structure : InformationStructure
+    control : None
+        Reserved for the ``[control]`` section of ``qigraph solve``.
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> prob = qg.Problem(qg.Plant([["1/2"]], [[1]]), qg.sensing([[1]], horizon=2))
+    >>> prob.to_dict()["plant"]["A"], prob.to_dict()["structure"]
+    ([['1/2']], {'type': 'sensing', 'horizon': 2, 'S': [[1]]})
+    >>> loads(json.dumps(prob.to_dict()), format="json").plant == prob.plant
+    True
+    """
+
+    def __init__(self, plant: Plant, structure: InformationStructure, *, control=None):
+        if not isinstance(plant, Plant):
+            raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
+        if not isinstance(structure, InformationStructure):
+            raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
+                                    found=type(structure).__name__)
+        if (structure.inputs, structure.outputs) != (plant.m, plant.p):
+            raise InvalidInputError(
+                "structure", expected=f"blocks of shape (m, p) = {(plant.m, plant.p)}",
+                found=f"{(structure.inputs, structure.outputs)}")
+        if control is not None:
+            raise InvalidInputError("control", expected="None (synthesis is not built yet)",
+                                    found=type(control).__name__)
+        self.plant = plant
+        self.structure = structure
+        self.control = control
+
+    def to_dict(self) -> dict:
+        """The problem file's tree, JSON-ready, with exact rationals as ints or strings."""
+        plant = {key: _rational_rows(getattr(self.plant, key)) for key in "ABCDH"}
+        return {"plant": plant, "structure": _structure_tree(self.structure)}
+
+    def __repr__(self) -> str:
+        return f"Problem({self.plant!r}, {self.structure!r})"
+
+
+def load(path: str | Path) -> Problem:
+    """Read a problem file; ``.json`` is JSON, anything else TOML.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the file, the key, what was expected and what was found.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InvalidInputError("file", expected="a readable file",
+                                found=exc.strerror or type(exc).__name__, source=str(path)) from None
+    except UnicodeDecodeError:
+        raise InvalidInputError("file", expected="UTF-8 text", found="undecodable bytes",
+                                source=str(path)) from None
+    fmt = "json" if path.suffix.lower() == ".json" else "toml"
+    return loads(text, format=fmt, source=str(path))
+
+
+def loads(text: str, *, format: str = "toml", source: str | None = None) -> Problem:
+    """Parse a problem from text in ``format`` ``"toml"`` or ``"json"``.
+
+    Examples
+    --------
+    >>> prob = loads('[plant]\\nA = [[0.1]]\\nB = [[1]]\\n[structure]\\ntype = "sensing"\\n'
+    ...              'horizon = 2\\nS = [[1]]\\n')
+    >>> prob.plant.A[0, 0]
+    Fraction(1, 10)
+    >>> loads('[plant]\\nA = [[1]]\\nB = [[1]]\\nE = 1\\n[structure]', source="bad.toml")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: bad.toml: plant.E: expected one of the keys A, B, C, D, H, found unknown key 'E'
+    """
+    try:
+        tree = _parse(text, format=format)
+        return _problem(tree)
+    except InvalidInputError as exc:
+        raise exc.within(source=source) from None
+
+
+def dump(problem: Problem, path: str | Path) -> None:
+    """Write ``problem`` to ``path``: JSON for ``.json``, else TOML."""
+    path = Path(path)
+    tree = problem.to_dict()
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps(tree, indent=1) + "\n", encoding="utf-8")
+    else:
+        path.write_text(_toml(tree), encoding="utf-8")
+
+
+# -- parsing -----------------------------------------------------------------------------
+
+def _exact_float(text: str):
+    value = float(text)
+    return Fraction(text) if math.isfinite(value) else value
+
+
+def _parse(text: str, *, format: str) -> dict:
+    if format == "json":
+        try:
+            tree = json.loads(text, parse_float=_exact_float, parse_constant=float)
+        except json.JSONDecodeError as exc:
+            raise InvalidInputError("file", expected="valid JSON",
+                                    found=f"{exc.msg} at line {exc.lineno} column {exc.colno}"
+                                    ) from None
+    elif format == "toml":
+        try:
+            tree = tomllib.loads(text, parse_float=_exact_float)
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidInputError("file", expected="valid TOML", found=str(exc)) from None
+    else:
+        raise InvalidInputError("format", expected="toml or json", found=repr(format))
+    if not isinstance(tree, dict):
+        raise InvalidInputError("file", expected="a table at the top level",
+                                found=type(tree).__name__)
+    return tree
+
+
+def _problem(tree: dict) -> Problem:
+    _keys(tree, "", required=("plant", "structure"), optional=())
+    plant_tree = _table(tree["plant"], "plant")
+    _keys(plant_tree, "plant", required=("A", "B"), optional=("C", "D", "H"))
+    try:
+        plant = Plant(plant_tree["A"], plant_tree["B"], plant_tree.get("C"),
+                      D=plant_tree.get("D"), H=plant_tree.get("H"))
+    except InvalidInputError as exc:
+        raise exc.within(prefix="plant") from None
+    structure = _structure(_table(tree["structure"], "structure"), plant)
+    return Problem(plant, structure)
+
+
+def _structure(tree: dict, plant: Plant) -> InformationStructure:
+    kind = tree.get("type")
+    if kind not in STRUCTURE_TYPES:
+        raise InvalidInputError("structure.type", expected="one of " + ", ".join(STRUCTURE_TYPES),
+                                found=repr(kind) if kind is not None else "no type")
+    fields = STRUCTURE_TYPES[kind]
+    _keys(tree, "structure", required=("type", "horizon", *fields), optional=())
+    N = tree["horizon"]
+    if isinstance(N, bool) or not isinstance(N, int) or N < 1:
+        raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=repr(N))
+    m, p = plant.m, plant.p
+    shape = f"shape ({m}, {p}) (inputs x outputs of the plant)"
+    try:
+        if kind == "blocks":
+            return InformationStructure.from_blocks(_blocks(tree["blocks"], m=m, p=p, N=N),
+                                                    horizon=N, inputs=m, outputs=p)
+        if kind in ("sensing", "sensing-communication"):
+            S = _binary(tree["S"], "S", shape=(m, p), expected=shape)
+            if kind == "sensing":
+                return classes.sensing(S, horizon=N)
+            Z = _binary(tree["Z"], "Z", shape=(m, m), expected=f"shape ({m}, {m}) (inputs x inputs)")
+            return classes.sensing_communication(S, Z, horizon=N)
+        if kind == "delays":
+            _check_delay_shape(tree["delays"], "delays", m=m, p=p)
+            return classes.delays(tree["delays"], horizon=N)
+        mats = tree["delays"]
+        if isinstance(mats, list) and len(mats) == N:
+            for k, e in enumerate(mats):
+                _check_delay_shape(e, f"delays[{k}]", m=m, p=p)
+        return classes.time_varying_delays(mats, horizon=N)
+    except InvalidInputError as exc:
+        raise exc.within(prefix="structure") from None
+
+
+def _blocks(items, *, m: int, p: int, N: int) -> dict:
+    if not isinstance(items, list):
+        raise InvalidInputError("blocks", expected="an array of tables {k, j, S}",
+                                found=type(items).__name__)
+    out = {}
+    for i, item in enumerate(items):
+        key = f"blocks[{i}]"
+        item = _table(item, key)
+        _keys(item, key, required=("k", "j", "S"), optional=())
+        k, j = item["k"], item["j"]
+        for name, value in (("k", k), ("j", j)):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=repr(value))
+        if j > k:
+            raise InvalidInputError(f"{key}", expected="j <= k (causality)",
+                                    found=f"k = {k}, j = {j}")
+        if not (0 <= j and k <= N - 1):
+            raise InvalidInputError(f"{key}", expected=f"0 <= j <= k <= {N - 1} (horizon {N})",
+                                    found=f"k = {k}, j = {j}")
+        if (k, j) in out:
+            raise InvalidInputError(f"{key}", expected="each block (k, j) listed once",
+                                    found=f"block ({k}, {j}) again")
+        out[(k, j)] = _binary(item["S"], f"{key}.S", shape=(m, p),
+                              expected=f"shape ({m}, {p}) (inputs x outputs of the plant)")
+    return out
+
+
+def _binary(value, key: str, *, shape: tuple[int, int], expected: str) -> np.ndarray:
+    if not isinstance(value, list) or any(not isinstance(r, list) for r in value):
+        raise InvalidInputError(key, expected="a matrix (an array of rows)",
+                                found=type(value).__name__)
+    found_shape = (len(value), len(value[0]) if value else 0)
+    if found_shape != shape or any(len(r) != shape[1] for r in value):
+        raise InvalidInputError(key, expected=expected,
+                                found=f"rows of lengths {[len(r) for r in value]}"
+                                if value and found_shape[0] == shape[0] else f"shape {found_shape}")
+    for i, row in enumerate(value):
+        for j, x in enumerate(row):
+            if isinstance(x, bool) or x not in (0, 1) or isinstance(x, float):
+                raise InvalidInputError(f"{key}[{i}][{j}]", expected="0 or 1", found=_show(x))
+    return np.array(value, dtype=int) == 1
+
+
+def _check_delay_shape(value, key: str, *, m: int, p: int) -> None:
+    if isinstance(value, list) and all(isinstance(r, list) for r in value):
+        if len(value) != m or any(len(r) != p for r in value):
+            raise InvalidInputError(
+                key, expected=f"shape ({m}, {p}) (inputs x outputs of the plant)",
+                found=f"{len(value)} rows of lengths {[len(r) for r in value]}")
+
+
+def _table(value, key: str) -> dict:
+    if not isinstance(value, dict):
+        raise InvalidInputError(key, expected="a table", found=type(value).__name__)
+    return value
+
+
+def _keys(tree: Mapping, where: str, *, required: tuple, optional: tuple) -> None:
+    prefix = f"{where}." if where else ""
+    for key in tree:
+        if key not in required and key not in optional:
+            raise InvalidInputError(f"{prefix}{key}",
+                                    expected="one of the keys " + ", ".join((*required, *optional)),
+                                    found=f"unknown key {key!r}")
+    for key in required:
+        if key not in tree:
+            raise InvalidInputError(f"{prefix}{key}", expected="a value", found="nothing (missing)")
+
+
+def _show(x) -> str:
+    if isinstance(x, Fraction):
+        return str(x)
+    return repr(x)
+
+
+# -- writing -----------------------------------------------------------------------------
+
+def _rational_rows(M: np.ndarray) -> list[list]:
+    return [[format_rational(x) for x in row] for row in M]
+
+
+def _int_rows(M: np.ndarray) -> list[list[int]]:
+    return np.asarray(M, dtype=int).tolist()
+
+
+def _delay_rows(M: np.ndarray) -> list[list]:
+    return [["inf" if math.isinf(x) else int(x) for x in row] for row in M]
+
+
+def _structure_tree(st: InformationStructure) -> dict:
+    tree: dict = {"type": st.kind, "horizon": st.horizon}
+    par = st.parameters
+    if st.kind == "sensing":
+        tree["S"] = _int_rows(par["S"])
+    elif st.kind == "sensing-communication":
+        tree["S"], tree["Z"] = _int_rows(par["S"]), _int_rows(par["Z"])
+    elif st.kind == "delays":
+        tree["delays"] = _delay_rows(par["delays"])
+    elif st.kind == "time-varying-delays":
+        tree["delays"] = [_delay_rows(e) for e in par["delays"]]
+    else:
+        tree["type"] = "blocks"
+        tree["blocks"] = [{"k": k, "j": j, "S": _int_rows(block)}
+                          for (k, j), block in st.nonzero_blocks().items()]
+    return tree
+
+
+def _toml(tree: dict) -> str:
+    """A TOML document for the problem tree (tables of scalars, matrices, arrays of tables)."""
+    lines: list[str] = []
+    for name, table in tree.items():
+        plain = {k: v for k, v in table.items() if not _is_table_array(v)}
+        lines.append(f"[{name}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in plain.items()]
+        for k, v in table.items():
+            if _is_table_array(v):
+                for item in v:
+                    lines += ["", f"[[{name}.{k}]]"]
+                    lines += [f"{ik} = {_toml_value(iv)}" for ik, iv in item.items()]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _is_table_array(value) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(x, dict) for x in value)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")

@@ -1,0 +1,248 @@
+r"""The plant :math:`x_{k+1} = A x_k + B u_k + D w_k,\ y_k = C x_k + H w_k` and its
+Markov patterns :math:`\Delta_g = \mathrm{Struct}(C A^g B)`.
+
+Three arithmetics decide which entries of :math:`C A^g B` are zero
+(DESIGN.md, Arithmetic):
+
+``"exact"`` (the default)
+    :math:`C A^g B` in exact rational arithmetic (python-flint integer matrices after
+    clearing denominators, which does not change the zero pattern).  An entry that
+    vanishes by cancellation is zero.
+``"structural"``
+    :math:`\mathrm{Struct}(C)\,\mathrm{Struct}(A)^g\,\mathrm{Struct}(B)` in boolean
+    arithmetic: walks of length :math:`g` in the graph of the plant.  It contains the
+    exact pattern, so QI under it holds for every plant with the same graph.
+``"numeric"``
+    floating point; an entry is zero when its magnitude is at most ``rtol`` times the
+    same entry of :math:`|C|\,|A|^g\,|B|`, the sum of the absolute values of the terms
+    it was added from (:data:`NUMERIC_RTOL` unless stated).
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+from . import binary
+from .errors import InvalidInputError
+from .rational import as_rational_matrix
+
+__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL"]
+
+ARITHMETICS = ("exact", "structural", "numeric")
+"""The arithmetics in which Markov patterns can be computed."""
+
+NUMERIC_RTOL = 1e-9
+"""Default relative tolerance of the ``numeric`` arithmetic."""
+
+
+class Plant:
+    r"""A discrete-time linear plant with exact rational matrices.
+
+    Parameters
+    ----------
+    A : array_like, (n, n)
+    B : array_like, (n, m)
+    C : array_like, (p, n), optional
+        Default :math:`I_n`.
+    D : array_like, (n, n_w), optional
+        Default :math:`I_n`.
+    H : array_like, (p, n_w), optional
+        Default zero.
+
+    Entries may be ints, Fractions, sympy Rationals, rational strings, or floats (taken
+    at their exact binary value).  The matrices are stored as read-only numpy object
+    arrays of :class:`~fractions.Fraction`.
+
+    Attributes
+    ----------
+    A, B, C, D, H : numpy.ndarray of Fraction
+    n, m, p, nw : int
+        Numbers of states, inputs, outputs and disturbances.
+
+    Examples
+    --------
+    The plant of the paper's Example 1:
+
+    >>> plant = Plant([[0, 0, 1], [-2, 0, 0], [0, 3, 0]], [[1, 0], [1, 0], [0, 1]])
+    >>> plant.n, plant.m, plant.p
+    (3, 2, 3)
+    >>> plant.markov_pattern(1).astype(int)
+    array([[0, 1],
+           [1, 0],
+           [1, 0]])
+
+    A Markov parameter that vanishes only by cancellation is zero in exact arithmetic
+    but not in structural arithmetic:
+
+    >>> cancel = Plant([[1, 0], [0, 1]], [[1], [-1]], [[1, 1]])
+    >>> cancel.markov_pattern(0), cancel.markov_pattern(0, arithmetic="structural")
+    (array([[False]]), array([[ True]]))
+    """
+
+    def __init__(self, A, B, C=None, *, D=None, H=None):
+        self.A = as_rational_matrix(A, key="A")
+        n = self.A.shape[0]
+        if self.A.shape != (n, n):
+            raise InvalidInputError("A", expected="a square matrix", found=f"shape {self.A.shape}")
+        if n == 0:
+            raise InvalidInputError("A", expected="at least one state", found="an empty matrix")
+        self.B = as_rational_matrix(B, key="B", shape=(n, None))
+        if self.B.shape[1] == 0:
+            raise InvalidInputError("B", expected="at least one input", found="0 columns")
+        self.C = _identity(n) if C is None else as_rational_matrix(C, key="C", shape=(None, n))
+        if self.C.shape[0] == 0:
+            raise InvalidInputError("C", expected="at least one output", found="0 rows")
+        self.D = _identity(n) if D is None else as_rational_matrix(D, key="D", shape=(n, None))
+        nw = self.D.shape[1]
+        p = self.C.shape[0]
+        if H is None:
+            H = np.full((p, nw), Fraction(0), dtype=object)
+        self.H = as_rational_matrix(H, key="H", shape=(p, nw))
+        self._patterns: dict[tuple[str, float], list[np.ndarray]] = {}
+
+    n = property(lambda self: self.A.shape[0], doc="Number of states.")
+    m = property(lambda self: self.B.shape[1], doc="Number of inputs.")
+    p = property(lambda self: self.C.shape[0], doc="Number of outputs.")
+    nw = property(lambda self: self.D.shape[1], doc="Number of disturbances.")
+
+    def __repr__(self) -> str:
+        return f"Plant(n={self.n}, m={self.m}, p={self.p}, nw={self.nw})"
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Plant):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, k), getattr(other, k)) and
+            getattr(self, k).shape == getattr(other, k).shape
+            for k in "ABCDH"
+        )
+
+    __hash__ = None  # mutable caches; equality is by value
+
+    def markov_pattern(self, g: int, *, arithmetic: str = "exact",
+                       rtol: float = NUMERIC_RTOL) -> np.ndarray:
+        r""":math:`\Delta_g = \mathrm{Struct}(C A^g B)` as a ``(p, m)`` bool array."""
+        return self.markov_patterns(g + 1, arithmetic=arithmetic, rtol=rtol)[g]
+
+    def markov_patterns(self, count: int, *, arithmetic: str = "exact",
+                        rtol: float = NUMERIC_RTOL) -> tuple[np.ndarray, ...]:
+        r"""The patterns :math:`\Delta_0, \dots, \Delta_{count-1}`.
+
+        Results are cached per arithmetic; the returned arrays are read-only.
+
+        Examples
+        --------
+        >>> plant = Plant([[0, 1], [0, 0]], [[0], [1]], [[1, 0]])
+        >>> [int(d[0, 0]) for d in plant.markov_patterns(3)]
+        [0, 1, 0]
+        """
+        if arithmetic not in ARITHMETICS:
+            raise InvalidInputError("arithmetic", expected=f"one of {', '.join(ARITHMETICS)}",
+                                    found=repr(arithmetic))
+        if not (isinstance(count, int) and count >= 0):
+            raise InvalidInputError("count", expected="an integer >= 0", found=repr(count))
+        key = (arithmetic, float(rtol) if arithmetic == "numeric" else 0.0)
+        cache = self._patterns.setdefault(key, [])
+        if len(cache) < count:
+            compute = {"exact": self._exact, "structural": self._structural,
+                       "numeric": self._numeric}[arithmetic]
+            for pattern in compute(start=len(cache), stop=count, rtol=rtol):
+                pattern.flags.writeable = False
+                cache.append(pattern)
+        return tuple(cache[:count])
+
+    def stacked_cb(self, horizon: int) -> np.ndarray:
+        r"""The exact stacked matrix :math:`\mathbf{CB}`, shape ``(p(N+1), m(N+1))``.
+
+        Block :math:`(h, l)` is :math:`C A^{h-l-1} B` for :math:`l < h \le N` and zero
+        otherwise (:math:`\mathbf{CB} = (I \otimes C)\,\mathbf E\,(I \otimes B)`,
+        appendix).  Entries are Fractions.
+
+        Examples
+        --------
+        >>> Plant([[2]], [[1]]).stacked_cb(2)
+        array([[Fraction(0, 1), Fraction(0, 1), Fraction(0, 1)],
+               [Fraction(1, 1), Fraction(0, 1), Fraction(0, 1)],
+               [Fraction(2, 1), Fraction(1, 1), Fraction(0, 1)]], dtype=object)
+        """
+        N, m, p = horizon, self.m, self.p
+        out = np.full((p * (N + 1), m * (N + 1)), Fraction(0), dtype=object)
+        X = self.B
+        for g in range(N):
+            block = self.C.dot(X)
+            for l in range(N - g):  # noqa: E741
+                h = l + g + 1
+                out[h * p:(h + 1) * p, l * m:(l + 1) * m] = block
+            X = self.A.dot(X)
+        return out
+
+    def stacked_cb_pattern(self, horizon: int, *, arithmetic: str = "exact",
+                           rtol: float = NUMERIC_RTOL) -> np.ndarray:
+        r""":math:`\boldsymbol\Delta = \mathrm{Struct}(\mathbf{CB})`, block :math:`(h, l)`
+        equal to :math:`\Delta_{h-l-1}` for :math:`l < h \le N`.
+
+        Examples
+        --------
+        >>> Plant([[0]], [[1]]).stacked_cb_pattern(2).astype(int)
+        array([[0, 0, 0],
+               [1, 0, 0],
+               [0, 1, 0]])
+        """
+        N, m, p = horizon, self.m, self.p
+        deltas = self.markov_patterns(N, arithmetic=arithmetic, rtol=rtol)
+        out = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
+        for h in range(1, N + 1):
+            for l in range(h):  # noqa: E741
+                out[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
+        return out
+
+    # -- the three arithmetics ------------------------------------------------------
+    def _exact(self, *, start: int, stop: int, rtol: float):
+        import flint
+
+        A, B, C = (_integer_matrix(M, flint) for M in (self.A, self.B, self.C))
+        X = B
+        for _ in range(start):
+            X = A * X
+        for _ in range(start, stop):
+            entries = np.array((C * X).entries(), dtype=object)
+            yield (entries != 0).reshape(self.p, self.m)
+            X = A * X
+
+    def _structural(self, *, start: int, stop: int, rtol: float):
+        A, B, C = (binary.struct(M) for M in (self.A, self.B, self.C))
+        X = binary.chain(binary.power(A, start), B)
+        for _ in range(start, stop):
+            yield binary.product(C, X)
+            X = binary.product(A, X)
+
+    def _numeric(self, *, start: int, stop: int, rtol: float):
+        if not (math.isfinite(rtol) and rtol >= 0):
+            raise InvalidInputError("rtol", expected="a finite number >= 0", found=repr(rtol))
+        A, B, C = (M.astype(float) for M in (self.A, self.B, self.C))
+        X = np.linalg.matrix_power(A, start) @ B
+        bound = np.linalg.matrix_power(np.abs(A), start) @ np.abs(B)
+        for _ in range(start, stop):
+            value = C @ X
+            scale = np.abs(C) @ bound
+            yield np.abs(value) > rtol * scale
+            X = A @ X
+            bound = np.abs(A) @ bound
+
+
+def _identity(n: int) -> np.ndarray:
+    out = np.full((n, n), Fraction(0), dtype=object)
+    for i in range(n):
+        out[i, i] = Fraction(1)
+    out.flags.writeable = False
+    return out
+
+
+def _integer_matrix(M: np.ndarray, flint):
+    """``M`` times the lcm of its denominators, as a flint integer matrix."""
+    scale = math.lcm(*(x.denominator for x in M.flat)) if M.size else 1
+    entries = [int(x * scale) for x in M.flat]
+    return flint.fmpz_mat(M.shape[0], M.shape[1], entries)

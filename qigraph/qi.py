@@ -1,0 +1,282 @@
+r"""Deciding quadratic invariance: :func:`check` and its methods.
+
+:math:`\mathcal S = \mathrm{Sparse}(\mathbf S)` is QI with respect to :math:`\mathbf{CB}`
+when :math:`\mathbf{L}\,\mathbf{CB}\,\mathbf{L}' \in \mathcal S` for all
+:math:`\mathbf L, \mathbf L' \in \mathcal S` (Definition 2).  Each method below decides
+it on its own:
+
+``theorem``
+    Theorem 1: :math:`S_{k,h}\Delta_g S_{h-g-1,j} \le S_{k,j}` for
+    :math:`k \in [1, N-1]`, :math:`j \in [0, k-1]`, :math:`h \in [j+1, k]`,
+    :math:`g \in [0, h-j-1]`, one block product per :math:`(k, h, g)` against all
+    :math:`j` at once.
+``product``
+    the stacked test :math:`\mathbf S \boldsymbol\Delta \mathbf S \le \mathbf S`
+    (equation (binary_big)), computed block row by block row over the causal (block
+    lower-triangular) part only.
+``elementwise``
+    Rotkowitz and Lall's entrywise test
+    :math:`\mathbf S(k,i)\boldsymbol\Delta(i,j)\mathbf S(j,l)(1-\mathbf S(k,l)) = 0`, one
+    nonzero :math:`\boldsymbol\Delta(i,j)` at a time.
+``graph``
+    path closure on the time-expanded graph (:mod:`qigraph.graph`).
+``corollary``
+    the reduced test of the structure's class (:mod:`qigraph.classes`); an error for a
+    class without one.
+``auto``
+    the corollary when the class has one, else ``product``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import binary
+from .classes import REDUCED_TESTS
+from .errors import InvalidInputError
+from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
+from .report import QIReport, Violation
+from .structure import InformationStructure
+
+__all__ = ["check", "METHODS", "Inequality", "theorem_inequalities"]
+
+MAX_VIOLATIONS = 1000
+"""Default cap on the violations a report lists (all are counted)."""
+
+
+def check(plant: Plant, structure: InformationStructure, *, method: str = "auto",
+          arithmetic: str = "exact", rtol: float = NUMERIC_RTOL,
+          max_violations: int | None = MAX_VIOLATIONS) -> QIReport:
+    r"""Decide whether Sparse(S) is QI with respect to :math:`\mathbf{CB}`.
+
+    Parameters
+    ----------
+    plant : Plant
+    structure : InformationStructure
+        With ``structure.inputs == plant.m`` and ``structure.outputs == plant.p``.
+    method : str
+        One of :data:`METHODS` or ``"auto"``.
+    arithmetic : {"exact", "structural", "numeric"}
+        How the Markov patterns :math:`\Delta_g` are computed.
+    rtol : float
+        Relative tolerance of the ``numeric`` arithmetic, recorded in the report.
+    max_violations : int or None
+        How many violations to list (they are all counted); None lists all.
+
+    Returns
+    -------
+    QIReport
+
+    Examples
+    --------
+    The paper's Example 1 is QI; its five inequalities of Theorem 1 hold:
+
+    >>> import qigraph as qg
+    >>> plant = qg.Plant([[0, 0, 1], [-2, 0, 0], [0, 3, 0]], [[1, 0], [1, 0], [0, 1]])
+    >>> st = qg.InformationStructure.from_blocks({
+    ...     (0, 0): [[0, 0, 0], [1, 0, 0]], (1, 0): [[0, 0, 1], [0, 1, 1]],
+    ...     (1, 1): [[1, 0, 0], [1, 0, 0]], (2, 0): [[1, 1, 1], [0, 0, 1]],
+    ...     (2, 1): [[1, 0, 1], [1, 1, 0]], (2, 2): [[0, 1, 0], [0, 0, 0]]},
+    ...     horizon=3, inputs=2, outputs=3)
+    >>> report = qg.check(plant, st, method="theorem")
+    >>> report.qi, report.inequalities
+    (True, 5)
+
+    Forgetting :math:`y_0^3` at time 2 breaks it:
+
+    >>> blocks = st.nonzero_blocks(); blocks[(2, 0)] = [[1, 1, 0], [0, 0, 1]]
+    >>> bad = qg.InformationStructure.from_blocks(blocks, horizon=3, inputs=2, outputs=3)
+    >>> qg.check(plant, bad).violations[0]
+    Violation(k=2, h=2, g=0, j=0, a=0, c=1, d=0, b=2)
+    """
+    if method != "auto" and method not in METHODS:
+        raise InvalidInputError("method", expected="one of " + ", ".join(["auto", *METHODS]),
+                                found=repr(method))
+    if arithmetic not in ARITHMETICS:
+        raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
+                                found=repr(arithmetic))
+    if not isinstance(plant, Plant):
+        raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
+    if not isinstance(structure, InformationStructure):
+        raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
+                                found=type(structure).__name__)
+    if (structure.inputs, structure.outputs) != (plant.m, plant.p):
+        raise InvalidInputError(
+            "structure", expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
+            found=f"blocks of shape {(structure.inputs, structure.outputs)}")
+    if method == "auto":
+        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
+    spec = METHODS[method]
+    deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
+                                   arithmetic=arithmetic, rtol=rtol)
+    count, found = spec.run(plant, structure, deltas)
+    ordered = sorted(found.values(), key=lambda v: v.entry)
+    return QIReport(
+        qi=not found, method=method, arithmetic=arithmetic, inequalities=count,
+        violations=tuple(ordered if max_violations is None else ordered[:max_violations]),
+        violated_entries=len(found),
+        tolerance=float(rtol) if arithmetic == "numeric" else None)
+
+
+# -- the methods -------------------------------------------------------------------------
+# Each returns (count, {entry (k, j, a, b): the first Violation found for it}).
+
+Found = dict[tuple[int, int, int, int], Violation]
+
+
+def _theorem(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    S, B = structure.stacked(), structure.blocks()
+    count, found = 0, {}
+    for k in range(1, N):
+        for h in range(1, k + 1):
+            S_kh = B[k, h]
+            for g in range(h):
+                l = h - g - 1  # noqa: E741 - the paper's h - g - 1; j runs over 0..l
+                count += l + 1
+                T = binary.product(S_kh, deltas[g])
+                if not T.any():
+                    continue
+                left = binary.product(T, S[l * m:(l + 1) * m, :(l + 1) * p])
+                for a, col in np.argwhere(binary.excess(left, S[k * m:(k + 1) * m, :(l + 1) * p])):
+                    j, b = divmod(int(col), p)
+                    key = (k, j, int(a), b)
+                    if key in found:
+                        continue
+                    d = int(np.flatnonzero(T[a] & B[l, j][:, b])[0])
+                    c = int(np.flatnonzero(S_kh[a] & deltas[g][:, d])[0])
+                    found[key] = Violation(k=k, h=h, g=g, j=j, a=int(a), c=c, d=d, b=b)
+    return count, found
+
+
+def _product(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    found: Found = {}
+    if N < 2:
+        return 0, found
+    S = structure.stacked()
+    S32 = binary.operand(S[:N * m, :N * p])
+    # Row c of toeplitz holds [Delta_{N-2}, ..., Delta_0][c]: its last m*h columns are the
+    # blocks (h, l), l = 0..h-1, of bold Delta's block row h.
+    toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
+    t32 = binary.operand(toeplitz)
+    # phi = bold Delta . bold S, block rows 0..N-1 (row 0 is zero), columns j < h.
+    phi = np.zeros((N * p, N * p), dtype=np.float32)
+    for h in range(1, N):
+        phi[h * p:(h + 1) * p, :h * p] = binary.product(t32[:, -m * h:], S32[:m * h, :h * p])
+    for k in range(1, N):
+        rows = slice(k * m, (k + 1) * m)
+        Phi = binary.product(S32[rows, p:(k + 1) * p], phi[p:(k + 1) * p, :k * p])
+        for a, col in np.argwhere(binary.excess(Phi, S[rows, :k * p])):
+            j, b = divmod(int(col), p)
+            inner = np.flatnonzero(S[k * m + a, p:(k + 1) * p] & (phi[p:(k + 1) * p, col] > 0))[0]
+            h, c = divmod(int(inner) + p, p)
+            moved = np.flatnonzero(toeplitz[c, -m * h:] & S[:m * h, col])[0]
+            l, d = divmod(int(moved), m)  # noqa: E741
+            found[(k, j, int(a), b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=int(a),
+                                                 c=c, d=d, b=b)
+    return N * (N - 1) // 2, found
+
+
+def _elementwise(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    S = structure.stacked()
+    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
+    for h in range(1, N + 1):
+        for l in range(h):  # noqa: E741
+            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
+    count, found = 0, {}
+    for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
+        rows = np.flatnonzero(S[:, i])
+        cols = np.flatnonzero(S[jj, :])
+        count += rows.size * cols.size
+        missing = ~S[np.ix_(rows, cols)]
+        if not missing.any():
+            continue
+        h, c = divmod(int(i), p)
+        l, d = divmod(int(jj), m)  # noqa: E741
+        for r, s in np.argwhere(missing):
+            (k, a), (j, b) = divmod(int(rows[r]), m), divmod(int(cols[s]), p)
+            found.setdefault((k, j, a, b),
+                             Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
+    return count, found
+
+
+def _graph(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+    from .graph import path_closure, time_expanded_graph
+
+    paths, violations, _ = path_closure(time_expanded_graph(structure, deltas))
+    return paths, {v.entry: v for v in violations}
+
+
+def _corollary(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+    test = REDUCED_TESTS.get(structure.kind)
+    if test is None:
+        raise InvalidInputError(
+            "method", expected="a structure of a class with a reduced test ("
+            + ", ".join(REDUCED_TESTS) + ")",
+            found=f"class {structure.kind!r}; use method 'theorem' or 'auto'")
+    count, violations = test(structure, deltas, n=plant.n)
+    found: Found = {}
+    for v in violations:
+        found.setdefault(v.entry, v)
+    return count, found
+
+
+@dataclass(frozen=True)
+class _Method:
+    run: Callable
+    patterns: Callable[[int, int], int]  # (horizon N, states n) -> patterns Delta_g needed
+
+
+METHODS: dict[str, _Method] = {
+    "theorem": _Method(_theorem, lambda N, n: max(N - 1, 0)),
+    "product": _Method(_product, lambda N, n: max(N - 1, 0)),
+    "elementwise": _Method(_elementwise, lambda N, n: N),
+    "graph": _Method(_graph, lambda N, n: max(N - 1, 0)),
+    "corollary": _Method(_corollary, lambda N, n: max(min(n, N - 1), 0)),
+}
+"""The exact methods of :func:`check`, by name."""
+
+
+# -- Theorem 1 spelled out -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Inequality:
+    r"""One inequality :math:`S_{k,h}\Delta_g S_{h-g-1,j} \le S_{k,j}` of Theorem 1."""
+
+    k: int
+    h: int
+    g: int
+    j: int
+    holds: bool
+
+    def __str__(self) -> str:
+        return (f"S_{{{self.k},{self.h}}} Delta_{self.g} S_{{{self.h - self.g - 1},{self.j}}}"
+                f" <= S_{{{self.k},{self.j}}}")
+
+
+def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
+                         arithmetic: str = "exact", rtol: float = NUMERIC_RTOL
+                         ) -> list[Inequality]:
+    """Every inequality of Theorem 1 in the paper's order (k, j, h, g), with its outcome.
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> st = qg.sensing([[1]], horizon=3)
+    >>> [str(q) for q in theorem_inequalities(qg.Plant([[0]], [[1]]), st)]
+    ['S_{1,1} Delta_0 S_{0,0} <= S_{1,0}', 'S_{2,1} Delta_0 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,0} <= S_{2,0}', 'S_{2,2} Delta_1 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,1} <= S_{2,1}']
+    """
+    N = structure.horizon
+    deltas = plant.markov_patterns(max(N - 1, 0), arithmetic=arithmetic, rtol=rtol)
+    B = structure.blocks()
+    return [
+        Inequality(k, h, g, j, binary.leq(binary.chain(B[k, h], deltas[g], B[h - g - 1, j]),
+                                          B[k, j]))
+        for k in range(1, N) for j in range(k) for h in range(j + 1, k + 1)
+        for g in range(h - j)
+    ]

@@ -1,0 +1,187 @@
+r"""Information structures :math:`S_{k,j}` and their stacked view :math:`\mathbf{S}`.
+
+:math:`S_{k,j}(a, b) = 1` iff input :math:`a` at time :math:`k` knows output
+:math:`b` at time :math:`j`, for :math:`0 \le j \le k \le N-1`.  The stacked matrix
+:math:`\mathbf S \in \{0,1\}^{m(N+1) \times p(N+1)}` of the paper's appendix,
+equation (L), holds :math:`S_{k,j}` at block row :math:`k`, block column :math:`j`, and
+zero blocks above the diagonal (causality) and in its last block row and column.
+Stacked row :math:`r = k m + a`, stacked column :math:`c = j p + b`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from .binary import as_binary
+from .errors import InvalidInputError
+
+__all__ = ["InformationStructure"]
+
+
+class InformationStructure:
+    """A finite-horizon information structure.
+
+    Build one with :meth:`from_blocks`, :meth:`from_stacked` or a class builder of
+    :mod:`qigraph.classes` (which records the class and its parameters in
+    :attr:`kind` and :attr:`parameters`, so the class's reduced test can be used).
+
+    Attributes
+    ----------
+    horizon : int
+        :math:`N`: inputs :math:`u_0, \\dots, u_{N-1}` are decided.
+    inputs, outputs : int
+        :math:`m` and :math:`p`.
+    kind : str
+        ``"blocks"`` for an arbitrary structure, else the class (``"sensing"``, ...).
+    parameters : dict
+        The class parameters, as given to its builder (binary matrices as bool arrays).
+
+    Examples
+    --------
+    >>> S = InformationStructure.from_blocks({(0, 0): [[1, 0]], (1, 0): [[1, 1]]},
+    ...                                      horizon=2, inputs=1, outputs=2)
+    >>> S.block(1, 0).astype(int)
+    array([[1, 1]])
+    >>> S.stacked().shape
+    (3, 6)
+    """
+
+    __slots__ = ("_stacked", "horizon", "inputs", "outputs", "kind", "parameters")
+
+    def __init__(self, stacked: np.ndarray, *, horizon: int, inputs: int, outputs: int,
+                 kind: str = "blocks", parameters: Mapping | None = None):
+        _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
+        m, p, N = inputs, outputs, horizon
+        S = as_binary(stacked, key="S", shape=(m * (N + 1), p * (N + 1)))
+        blocks = S.reshape(N + 1, m, N + 1, p)
+        noncausal = np.argwhere(np.triu(blocks.any(axis=(1, 3)), k=1))
+        if noncausal.size:
+            k, j = map(int, noncausal[0])
+            raise InvalidInputError(
+                f"S block ({k}, {j})", expected="zero blocks for j > k (causality)",
+                found=f"nonzero block with j = {j} > k = {k}")
+        if blocks[N].any() or blocks[:, :, N].any():
+            raise InvalidInputError(
+                "S", expected=f"zero last block row and column (block index {N})",
+                found="nonzero entries there")
+        S.flags.writeable = False
+        self._stacked = S
+        self.horizon, self.inputs, self.outputs = N, m, p
+        self.kind = kind
+        self.parameters = dict(parameters or {})
+
+    @classmethod
+    def from_blocks(cls, blocks: Mapping, *, horizon: int, inputs: int, outputs: int
+                    ) -> InformationStructure:
+        """Build a structure from a mapping ``{(k, j): S_kj}``; unlisted blocks are zero.
+
+        Raises
+        ------
+        InvalidInputError
+            For a key outside :math:`0 \\le j \\le k \\le N-1`, a block of the wrong
+            shape, or entries other than 0 and 1.
+
+        Examples
+        --------
+        >>> InformationStructure.from_blocks({(0, 1): [[1]]}, horizon=2, inputs=1, outputs=1)
+        Traceback (most recent call last):
+            ...
+        qigraph.errors.InvalidInputError: blocks[(0, 1)]: expected j <= k (causality), found j = 1 > k = 0
+        """
+        _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
+        m, p, N = inputs, outputs, horizon
+        S = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+        for key, value in blocks.items():
+            k, j = _block_index(key, horizon=N)
+            block = as_binary(value, key=f"blocks[{(k, j)}]", shape=(m, p))
+            S[k * m:(k + 1) * m, j * p:(j + 1) * p] = block
+        return cls(S, horizon=N, inputs=m, outputs=p)
+
+    @classmethod
+    def from_stacked(cls, S, *, horizon: int, inputs: int, outputs: int) -> InformationStructure:
+        r"""Build a structure from the stacked matrix :math:`\mathbf S`.
+
+        Examples
+        --------
+        >>> S = np.zeros((4, 4), dtype=int); S[0, 0] = 1
+        >>> InformationStructure.from_stacked(S, horizon=1, inputs=2, outputs=2).block(0, 0)
+        array([[ True, False],
+               [False, False]])
+        """
+        return cls(S, horizon=horizon, inputs=inputs, outputs=outputs)
+
+    def block(self, k: int, j: int) -> np.ndarray:
+        """The read-only ``(m, p)`` block :math:`S_{k,j}`, for :math:`0 \\le k, j \\le N`."""
+        N, m, p = self.horizon, self.inputs, self.outputs
+        if not (0 <= k <= N and 0 <= j <= N):
+            raise IndexError(f"block ({k}, {j}) is outside 0..{N}")
+        return self._stacked[k * m:(k + 1) * m, j * p:(j + 1) * p]
+
+    def stacked(self) -> np.ndarray:
+        r"""The read-only stacked matrix :math:`\mathbf S`, shape ``(m(N+1), p(N+1))``."""
+        return self._stacked
+
+    def blocks(self) -> np.ndarray:
+        """All blocks as a read-only array ``B[k, j, a, b]`` of shape ``(N+1, N+1, m, p)``."""
+        N, m, p = self.horizon, self.inputs, self.outputs
+        return self._stacked.reshape(N + 1, m, N + 1, p).transpose(0, 2, 1, 3)
+
+    def nonzero_blocks(self) -> dict[tuple[int, int], np.ndarray]:
+        """``{(k, j): S_kj}`` for every block with at least one entry, in order."""
+        B = self.blocks()
+        return {(int(k), int(j)): B[k, j] for k, j in np.argwhere(B.any(axis=(2, 3)))}
+
+    def issubset(self, other: InformationStructure) -> bool:
+        r"""Whether :math:`\mathbf S \le \mathbf S'` (same sizes required)."""
+        self._same_shape(other)
+        return not (self._stacked & ~other._stacked).any()
+
+    def _same_shape(self, other: InformationStructure) -> None:
+        mine = (self.horizon, self.inputs, self.outputs)
+        theirs = (other.horizon, other.inputs, other.outputs)
+        if mine != theirs:
+            raise InvalidInputError("structure", expected=f"(horizon, inputs, outputs) = {mine}",
+                                    found=str(theirs))
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, InformationStructure):
+            return NotImplemented
+        return (self.horizon, self.inputs, self.outputs) == (
+            other.horizon, other.inputs, other.outputs) and np.array_equal(
+            self._stacked, other._stacked)
+
+    def __hash__(self) -> int:
+        return hash((self.horizon, self.inputs, self.outputs, self._stacked.tobytes()))
+
+    def __repr__(self) -> str:
+        return (f"InformationStructure(kind={self.kind!r}, horizon={self.horizon}, "
+                f"inputs={self.inputs}, outputs={self.outputs}, "
+                f"entries={int(self._stacked.sum())})")
+
+
+def _check_sizes(**sizes: int) -> None:
+    for name, value in sizes.items():
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise InvalidInputError(name, expected="an integer >= 1", found=repr(value))
+
+
+def _block_index(key, *, horizon: int) -> tuple[int, int]:
+    try:
+        k, j = key
+        ok = all(isinstance(i, int | np.integer) and not isinstance(i, bool) for i in (k, j))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InvalidInputError(f"blocks[{key!r}]", expected="a key (k, j) of two integers",
+                                found=repr(key))
+    k, j = int(k), int(j)
+    if j > k:
+        raise InvalidInputError(f"blocks[{(k, j)}]", expected="j <= k (causality)",
+                                found=f"j = {j} > k = {k}")
+    if not (0 <= j and k <= horizon - 1):
+        raise InvalidInputError(f"blocks[{(k, j)}]",
+                                expected=f"0 <= j <= k <= {horizon - 1} (horizon {horizon})",
+                                found=f"(k, j) = {(k, j)}")
+    return k, j
