@@ -159,26 +159,47 @@ def _product(plant: Plant, structure: InformationStructure, deltas) -> tuple[int
         return 0, found
     S = structure.stacked()
     S32 = binary.operand(S[:N * m, :N * p])
-    # Row c of toeplitz holds [Delta_{N-2}, ..., Delta_0][c]: its last m*h columns are the
-    # blocks (h, l), l = 0..h-1, of bold Delta's block row h.
-    toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
-    t32 = binary.operand(toeplitz)
-    # phi = bold Delta . bold S, block rows 0..N-1 (row 0 is zero), columns j < h.
-    phi = np.zeros((N * p, N * p), dtype=np.float32)
-    for h in range(1, N):
-        phi[h * p:(h + 1) * p, :h * p] = binary.product(t32[:, -m * h:], S32[:m * h, :h * p])
-    for k in range(1, N):
-        rows = slice(k * m, (k + 1) * m)
-        Phi = binary.product(S32[rows, p:(k + 1) * p], phi[p:(k + 1) * p, :k * p])
-        for a, col in np.argwhere(binary.excess(Phi, S[rows, :k * p])):
-            j, b = divmod(int(col), p)
-            inner = np.flatnonzero(S[k * m + a, p:(k + 1) * p] & (phi[p:(k + 1) * p, col] > 0))[0]
-            h, c = divmod(int(inner) + p, p)
-            moved = np.flatnonzero(toeplitz[c, -m * h:] & S[:m * h, col])[0]
-            l, d = divmod(int(moved), m)  # noqa: E741
-            found[(k, j, int(a), b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=int(a),
-                                                 c=c, d=d, b=b)
+    # Block (h, l) of bold Delta is strip block N + l - h: Delta_{h-l-1} for l < h, else 0.
+    strip = np.zeros((p, 2 * N * m), dtype=np.float32)
+    for g in range(N - 1):
+        strip[:, (N - 1 - g) * m:(N - g) * m] = deltas[g]
+
+    def delta_rows(h0: int, h1: int, lo: int, hi: int) -> np.ndarray:
+        """Block rows h0..h1-1, block columns lo..hi-1 of bold Delta (float32)."""
+        return np.concatenate([strip[:, (N + lo - h) * m:(N + hi - h) * m]
+                               for h in range(h0, h1)])
+
+    # Tiles of T block rows: phi = Delta S and Phi = S phi are block lower triangular,
+    # so tile (I, J) needs inner blocks J0..I1-1 only.  One column tile J of phi is built,
+    # used for every Phi tile (K, J), and dropped.
+    T = max(1, _TILE // max(m, p))
+    for J0 in range(0, N - 1, T):
+        J1 = min(N, J0 + T)
+        cols = slice(J0 * p, J1 * p)
+        # phi_{h,j} = sum_{l=j}^{h-1} Delta_{h-l-1} S_{l,j}: rows h = J0+1..N-1.
+        phi = np.zeros(((N - J0 - 1) * p, (J1 - J0) * p), dtype=np.float32)
+        for H0 in range(J0 + 1, N, T):
+            H1 = min(N, H0 + T)
+            phi[(H0 - J0 - 1) * p:(H1 - J0 - 1) * p] = binary.product(
+                delta_rows(H0, H1, J0, H1 - 1), S32[J0 * m:(H1 - 1) * m, cols])
+        # Phi_{k,j} = sum_{h=j+1}^{k} S_{k,h} phi_{h,j}: rows k = J0+1..N-1.
+        for K0 in range(J0 + 1, N, T):
+            K1 = min(N, K0 + T)
+            rows = slice(K0 * m, K1 * m)
+            inner = slice((J0 + 1) * p, K1 * p)
+            Phi = binary.product(S32[rows, inner], phi[:(K1 - J0 - 1) * p])
+            for r, col in np.argwhere(binary.excess(Phi, S[rows, cols])):
+                (k, a), (j, b) = divmod(K0 * m + int(r), m), divmod(J0 * p + int(col), p)
+                i = np.flatnonzero(S[k * m + a, inner] & (phi[:(K1 - J0 - 1) * p, col] > 0))[0]
+                h, c = divmod((J0 + 1) * p + int(i), p)
+                moved = np.flatnonzero(strip[c, (N - h) * m:N * m] * S32[:h * m, j * p + b])[0]
+                l, d = divmod(int(moved), m)  # noqa: E741
+                found[(k, j, a, b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b)
     return N * (N - 1) // 2, found
+
+
+_TILE = 1024
+"""Rows of one tile of the blocked product (a multiple of m or p is used)."""
 
 
 def _elementwise(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
