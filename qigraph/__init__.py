@@ -12,8 +12,14 @@ Examples
 (False, 'corollary')
 """
 
-from .classes import communication_diameter, delays, sensing, sensing_communication, \
-    time_varying_delays
+from .classes import (
+    communication_diameter,
+    delays,
+    events,
+    sensing,
+    sensing_communication,
+    time_varying_delays,
+)
 from .errors import InvalidInputError, QIGraphError
 from .io import Problem, dump, load, loads
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
@@ -39,6 +45,7 @@ __all__ = [
     "communication_diameter",
     "delays",
     "dump",
+    "events",
     "load",
     "loads",
     "sensing",

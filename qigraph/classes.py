@@ -7,6 +7,7 @@ type                        :math:`S_{k,j}`                                     
 ``sensing-communication``   :math:`Z^{\min(\mathcal D(Z), k-j)} S`                 Corollary 2
 ``delays``                  :math:`S_{k,l}(a,b) = 1 \iff l \le k - d_{ab}`        none
 ``time-varying-delays``     :math:`S_{k,l}(a,b) = 1 \iff l \le k - e_{ab}(k)`     none
+``events``                  what was measured or received and not forgotten       none
 =========================== ===================================================== ==============
 
 The reduced tests are the paper's corollaries *with the horizon taken into account*:
@@ -32,6 +33,7 @@ __all__ = [
     "sensing_communication",
     "delays",
     "time_varying_delays",
+    "events",
     "communication_diameter",
     "REDUCED_TESTS",
 ]
@@ -130,6 +132,81 @@ def time_varying_delays(e, *, horizon: int) -> InformationStructure:
                                 found=f"shapes {sorted(shapes)}")
     return _from_delays(mats, horizon=N, kind="time-varying-delays",
                         parameters={"delays": mats})
+
+
+def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), forget=()
+           ) -> InformationStructure:
+    r"""An arbitrary structure told as events: measuring, receiving and forgetting.
+
+    Each controller remembers what it knew one step earlier, unless it forgets it:
+    at each time :math:`k`, first the ``forget`` events of time :math:`k` remove facts,
+    then the ``measure`` and ``receive`` events of time :math:`k` add them.
+
+    Parameters
+    ----------
+    horizon, inputs, outputs : int
+        :math:`N`, :math:`m`, :math:`p`.
+    measure : sequence of (k, a, b)
+        Input :math:`a` measures :math:`y^b_k` at time :math:`k`.
+    receive : sequence of (k, a, j, b)
+        Input :math:`a` receives :math:`y^b_j` at time :math:`k \ge j`.
+    forget : sequence of (k, a, j, b)
+        From time :math:`k` on, input :math:`a` no longer knows :math:`y^b_j`.
+
+    Examples
+    --------
+    The information structure of the paper's Example 1, as its text tells it
+    (0-based: the paper's :math:`u^2` is input 1, :math:`y^1` is output 0):
+
+    >>> st = events(horizon=3, inputs=2, outputs=3,
+    ...     measure=[(0, 1, 0), (1, 0, 0), (1, 1, 0), (2, 0, 1)],
+    ...     receive=[(1, 0, 0, 2), (1, 1, 0, 1), (1, 1, 0, 2),
+    ...              (2, 0, 1, 2), (2, 0, 0, 0), (2, 0, 0, 1), (2, 1, 1, 1)],
+    ...     forget=[(1, 1, 0, 0), (2, 1, 0, 1)])
+    >>> st.block(1, 0).astype(int).tolist(), st.block(2, 0).astype(int).tolist()
+    ([[0, 0, 1], [0, 1, 1]], [[1, 1, 1], [0, 0, 1]])
+    """
+    N = _horizon(horizon)
+    for name, value in (("inputs", inputs), ("outputs", outputs)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise InvalidInputError(name, expected="an integer >= 1", found=repr(value))
+    m, p = int(inputs), int(outputs)
+    add = np.zeros((N, m, N, p), dtype=bool)  # add[k, a, j, b]
+    drop = np.zeros((N, m, N, p), dtype=bool)
+    lists = {}
+    for name, items, width in (("measure", measure, 3), ("receive", receive, 4),
+                               ("forget", forget, 4)):
+        lists[name] = []
+        for i, item in enumerate(items):
+            k, a, j, b = _event(item, key=f"{name}[{i}]", width=width, N=N, m=m, p=p)
+            (drop if name == "forget" else add)[k, a, j, b] = True
+            lists[name].append((k, a, b) if width == 3 else (k, a, j, b))
+    known = np.zeros((m, N, p), dtype=bool)
+    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    for k in range(N):
+        known = (known & ~drop[k]) | add[k]
+        stacked[k * m:(k + 1) * m, :N * p] = known.reshape(m, N * p)
+    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind="events",
+                                parameters=lists)
+
+
+def _event(item, *, key: str, width: int, N: int, m: int, p: int) -> tuple[int, int, int, int]:
+    fields = "(k, a, b)" if width == 3 else "(k, a, j, b)"
+    try:
+        values = [int(x) for x in item]
+        ok = len(values) == width and all(
+            isinstance(x, int | np.integer) and not isinstance(x, bool) for x in item)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InvalidInputError(key, expected=f"{width} integers {fields}", found=repr(item))
+    k, a, *rest = values
+    j, b = (k, rest[0]) if width == 3 else rest
+    if not (0 <= k < N and 0 <= a < m and 0 <= b < p and 0 <= j <= k):
+        raise InvalidInputError(
+            key, expected=f"{fields} with 0 <= j <= k < {N}, 0 <= a < {m}, 0 <= b < {p}",
+            found=repr(list(item)))
+    return k, a, j, b
 
 
 def communication_diameter(Z) -> int:

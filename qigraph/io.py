@@ -31,6 +31,7 @@ STRUCTURE_TYPES = {
     "sensing-communication": ("S", "Z"),
     "delays": ("delays",),
     "time-varying-delays": ("delays",),
+    "events": ("measure", "receive", "forget"),
 }
 """Each structure type and its fields (besides ``type`` and ``horizon``)."""
 
@@ -180,7 +181,10 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
         raise InvalidInputError("structure.type", expected="one of " + ", ".join(STRUCTURE_TYPES),
                                 found=repr(kind) if kind is not None else "no type")
     fields = STRUCTURE_TYPES[kind]
-    _keys(tree, "structure", required=("type", "horizon", *fields), optional=())
+    if kind == "events":
+        _keys(tree, "structure", required=("type", "horizon"), optional=fields)
+    else:
+        _keys(tree, "structure", required=("type", "horizon", *fields), optional=())
     N = tree["horizon"]
     if isinstance(N, bool) or not isinstance(N, int) or N < 1:
         raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=repr(N))
@@ -196,6 +200,13 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
                 return classes.sensing(S, horizon=N)
             Z = _binary(tree["Z"], "Z", shape=(m, m), expected=f"shape ({m}, {m}) (inputs x inputs)")
             return classes.sensing_communication(S, Z, horizon=N)
+        if kind == "events":
+            for name in fields:
+                if not isinstance(tree.get(name, []), list):
+                    raise InvalidInputError(name, expected="an array of events",
+                                            found=type(tree[name]).__name__)
+            return classes.events(horizon=N, inputs=m, outputs=p,
+                                  **{name: tree.get(name, []) for name in fields})
         if kind == "delays":
             _check_delay_shape(tree["delays"], "delays", m=m, p=p)
             return classes.delays(tree["delays"], horizon=N)
@@ -308,6 +319,8 @@ def _structure_tree(st: InformationStructure) -> dict:
         tree["delays"] = _delay_rows(par["delays"])
     elif st.kind == "time-varying-delays":
         tree["delays"] = [_delay_rows(e) for e in par["delays"]]
+    elif st.kind == "events":
+        tree.update({name: [list(e) for e in par[name]] for name in STRUCTURE_TYPES["events"]})
     else:
         tree["type"] = "blocks"
         tree["blocks"] = [{"k": k, "j": j, "S": _int_rows(block)}
