@@ -85,7 +85,7 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
     lines = [f"{path}: {verdict} with respect to CB: {meaning}"]
     tol = f", rtol {report.tolerance:g}" if report.tolerance is not None else ""
     lines.append(f"  method {report.method}, {report.arithmetic} arithmetic{tol}, "
-                 f"{report.inequalities} {_unit(report.method)} examined")
+                 f"{_plural(report.inequalities, *_UNITS[report.method])} examined")
     listed = theorem_inequalities(problem.plant, problem.structure, arithmetic=arithmetic,
                                   rtol=report.tolerance or 0.0) \
         if _theorem_count(problem.structure.horizon) <= LIST_INEQUALITIES else []
@@ -112,9 +112,12 @@ def _theorem_count(N: int) -> int:
     return sum((k - j) * (k - j + 1) // 2 for k in range(1, N) for j in range(k))
 
 
-def _unit(method: str) -> str:
-    return {"theorem": "block inequalities of Theorem 1",
-            "product": "block inequalities Phi_{k,j} <= S_{k,j}",
-            "elementwise": "scalar conditions",
-            "graph": "information-plant-information paths",
-            "corollary": "inequalities of the class's reduced test"}[method]
+_UNITS = {
+    "theorem": ("block inequality of Theorem 1", "block inequalities of Theorem 1"),
+    "product": ("block inequality Phi_{k,j} <= S_{k,j}", "block inequalities Phi_{k,j} <= S_{k,j}"),
+    "elementwise": ("scalar condition", "scalar conditions"),
+    "graph": ("information-plant-information path", "information-plant-information paths"),
+    "corollary": ("inequality of the class's reduced test",
+                  "inequalities of the class's reduced test"),
+}
+"""What ``QIReport.inequalities`` counts, by method (singular, plural)."""

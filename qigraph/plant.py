@@ -41,6 +41,10 @@ NUMERIC_RTOL = 1e-9
 class Plant:
     r"""A discrete-time linear plant with exact rational matrices.
 
+    Entries may be ints, Fractions, sympy Rationals, rational strings, or floats (taken
+    at their exact binary value).  The matrices are stored as read-only numpy object
+    arrays of :class:`~fractions.Fraction`.
+
     Parameters
     ----------
     A : array_like, (n, n)
@@ -51,10 +55,6 @@ class Plant:
         Default :math:`I_n`.
     H : array_like, (p, n_w), optional
         Default zero.
-
-    Entries may be ints, Fractions, sympy Rationals, rational strings, or floats (taken
-    at their exact binary value).  The matrices are stored as read-only numpy object
-    arrays of :class:`~fractions.Fraction`.
 
     Attributes
     ----------
