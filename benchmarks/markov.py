@@ -76,9 +76,10 @@ def main() -> None:
     t_sympy, other = best(with_sympy, A, B, C, args.count)
     assert all((x == y).all() for x, y in zip(ref, other, strict=True))
     env = {**os.environ, "SYMPY_GROUND_TYPES": "python"}
-    t_py = float(subprocess.run([sys.executable, __file__, "--only", "sympy", "--n", str(args.n),
-                                 "--count", str(args.count)], env=env, check=True,
-                                capture_output=True, text=True).stdout)
+    child = [sys.executable, __file__, "--only", "sympy", "--n", str(args.n),
+             "--count", str(args.count), "--seed", str(args.seed)]
+    t_py = float(subprocess.run(child, env=env, check=True, capture_output=True,
+                                text=True).stdout)
     import sympy
 
     print(f"n = {args.n}, Delta_0..Delta_{args.count - 1}, seed {args.seed}")

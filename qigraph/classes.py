@@ -20,6 +20,8 @@ stricter than QI (see ``docs/theory.rst``).  Here :math:`g` runs to
 from __future__ import annotations
 
 import math
+import numbers
+from fractions import Fraction
 
 import numpy as np
 
@@ -62,7 +64,7 @@ def sensing(S, *, horizon: int) -> InformationStructure:
 
 
 def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
-    r"""Sensing topology :math:`S` with communication :math:`Z` (Lemma 3).
+    r"""Sensing topology :math:`S` with communication :math:`Z` (Lemma 4).
 
     :math:`Z(i, l) = 1` iff controller :math:`i` hears controller :math:`l` each step;
     the diagonal is taken as 1 (memory).  Then
@@ -213,10 +215,10 @@ def communication_diameter(Z) -> int:
     r""":math:`\mathcal D(Z)`: the least :math:`r` with :math:`Z^r = Z^{r+1}`, for
     :math:`Z \ge I`.
 
-    This is the definition in the paper's source (commented out beside Definition 4)
+    This is the definition in the paper's source (commented out beside Definition 3)
     and the longest shortest path, counted in edges, between two nodes of the graph of
     :math:`Z` (:func:`qigraph.graph.diameter` computes it that way).  It is the index
-    at which the powers stop growing, which is what Lemma 3 needs.  Definition 4's
+    at which the powers stop growing, which is what Lemma 4 needs.  Definition 3's
     wording, "the largest number of nodes" of a path, would count one more; any value
     at least this one gives the same :math:`S_{k,j}`.
 
@@ -327,13 +329,18 @@ def _delay_matrix(d, *, key: str) -> np.ndarray:
 
 
 def _delay(x, *, key: str) -> float:
+    """A delay as a float: an integral value >= 0 (``2``, ``2.0``, ``Fraction(2)``, as in
+    the float arrays of :attr:`InformationStructure.parameters`) or infinity."""
     if isinstance(x, str) and x.strip().lower() in ("inf", "infinity"):
         return INF
-    if isinstance(x, float) and x == INF:
-        return INF
-    if isinstance(x, int | np.integer) and not isinstance(x, bool) and x >= 0:
-        return float(x)
-    raise InvalidInputError(key, expected='an integer >= 0 or "inf"', found=repr(x))
+    if isinstance(x, numbers.Real) and not isinstance(x, bool | np.bool_):
+        floating = isinstance(x, float | np.floating)
+        if floating and math.isinf(x) and x > 0:
+            return INF
+        if (not floating or math.isfinite(x)) and x >= 0 and x == int(x):
+            return float(x) if x < 2 ** 53 else INF  # longer than any horizon: never known
+    found = str(x) if isinstance(x, Fraction) else repr(x)
+    raise InvalidInputError(key, expected='an integer >= 0 or "inf"', found=found)
 
 
 def _from_delays(mats, *, horizon: int, kind: str, parameters: dict) -> InformationStructure:

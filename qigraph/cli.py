@@ -99,7 +99,7 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
                         if len(report.violations) < report.violated_entries else ":"))
         for v in report.violations:
             lines.append(f"    {v.inequality} fails at S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
-                         f"(k={v.k}, h={v.h}, g={v.g}, j={v.j}, a={v.a}, c={v.c}, d={v.d}, b={v.b})")
+                         "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
             lines.append(f"      {v.describe()}")
     return "\n".join(lines)
 

@@ -119,6 +119,6 @@ def diameter(Z) -> int:
     # Z[i, l] = 1 means i hears l: information flows along the edge l -> i.
     G = nx.DiGraph()
     G.add_nodes_from(range(Z.shape[0]))
-    G.add_edges_from((int(l), int(i)) for i, l in np.argwhere(Z) if i != l)
+    G.add_edges_from((int(l), int(i)) for i, l in np.argwhere(Z) if i != l)  # noqa: E741
     return max((d for _, lengths in nx.all_pairs_shortest_path_length(G)
                 for d in lengths.values()), default=0)

@@ -94,8 +94,9 @@ def load(path: str | Path) -> Problem:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise InvalidInputError("file", expected="a readable file",
-                                found=exc.strerror or type(exc).__name__, source=str(path)) from None
+        found = exc.strerror or type(exc).__name__
+        raise InvalidInputError("file", expected="a readable file", found=found,
+                                source=str(path)) from None
     except UnicodeDecodeError:
         raise InvalidInputError("file", expected="UTF-8 text", found="undecodable bytes",
                                 source=str(path)) from None
@@ -137,8 +138,12 @@ def dump(problem: Problem, path: str | Path) -> None:
 # -- parsing -----------------------------------------------------------------------------
 
 def _exact_float(text: str):
-    value = float(text)
-    return Fraction(text) if math.isfinite(value) else value
+    """The exact value of a float literal (also beyond the float range, such as ``1e400``);
+    ``inf`` and ``nan`` stay floats, to be rejected where they are used."""
+    try:
+        return Fraction(text)
+    except ValueError:
+        return float(text)
 
 
 def _parse(text: str, *, format: str) -> dict:
@@ -177,9 +182,9 @@ def _problem(tree: dict) -> Problem:
 
 def _structure(tree: dict, plant: Plant) -> InformationStructure:
     kind = tree.get("type")
-    if kind not in STRUCTURE_TYPES:
+    if not isinstance(kind, str) or kind not in STRUCTURE_TYPES:
         raise InvalidInputError("structure.type", expected="one of " + ", ".join(STRUCTURE_TYPES),
-                                found=repr(kind) if kind is not None else "no type")
+                                found=_show(kind) if kind is not None else "no type")
     fields = STRUCTURE_TYPES[kind]
     if kind == "events":
         _keys(tree, "structure", required=("type", "horizon"), optional=fields)
@@ -187,7 +192,7 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
         _keys(tree, "structure", required=("type", "horizon", *fields), optional=())
     N = tree["horizon"]
     if isinstance(N, bool) or not isinstance(N, int) or N < 1:
-        raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=repr(N))
+        raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=_show(N))
     m, p = plant.m, plant.p
     shape = f"shape ({m}, {p}) (inputs x outputs of the plant)"
     try:
@@ -198,7 +203,8 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
             S = _binary(tree["S"], "S", shape=(m, p), expected=shape)
             if kind == "sensing":
                 return classes.sensing(S, horizon=N)
-            Z = _binary(tree["Z"], "Z", shape=(m, m), expected=f"shape ({m}, {m}) (inputs x inputs)")
+            Z = _binary(tree["Z"], "Z", shape=(m, m),
+                        expected=f"shape ({m}, {m}) (inputs x inputs)")
             return classes.sensing_communication(S, Z, horizon=N)
         if kind == "events":
             for name in fields:
@@ -217,6 +223,10 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
         return classes.time_varying_delays(mats, horizon=N)
     except InvalidInputError as exc:
         raise exc.within(prefix="structure") from None
+    except MemoryError:
+        raise InvalidInputError(
+            "structure.horizon", expected="a horizon whose stacked S fits in memory",
+            found=f"{N} (S would be {m * (N + 1)} x {p * (N + 1)})") from None
 
 
 def _blocks(items, *, m: int, p: int, N: int) -> dict:
@@ -231,7 +241,7 @@ def _blocks(items, *, m: int, p: int, N: int) -> dict:
         k, j = item["k"], item["j"]
         for name, value in (("k", k), ("j", j)):
             if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=repr(value))
+                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=_show(value))
         if j > k:
             raise InvalidInputError(f"{key}", expected="j <= k (causality)",
                                     found=f"k = {k}, j = {j}")
@@ -252,9 +262,10 @@ def _binary(value, key: str, *, shape: tuple[int, int], expected: str) -> np.nda
                                 found=type(value).__name__)
     found_shape = (len(value), len(value[0]) if value else 0)
     if found_shape != shape or any(len(r) != shape[1] for r in value):
+        lengths = [len(r) for r in value]
         raise InvalidInputError(key, expected=expected,
-                                found=f"rows of lengths {[len(r) for r in value]}"
-                                if value and found_shape[0] == shape[0] else f"shape {found_shape}")
+                                found=f"shape {found_shape}" if len(set(lengths)) <= 1
+                                else f"rows of lengths {lengths}")
     for i, row in enumerate(value):
         for j, x in enumerate(row):
             if isinstance(x, bool) or x not in (0, 1) or isinstance(x, float):

@@ -105,8 +105,13 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
                                 found=type(structure).__name__)
     if (structure.inputs, structure.outputs) != (plant.m, plant.p):
         raise InvalidInputError(
-            "structure", expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
+            "structure",
+            expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
             found=f"blocks of shape {(structure.inputs, structure.outputs)}")
+    if max_violations is not None and (isinstance(max_violations, bool) or not isinstance(
+            max_violations, int) or max_violations < 1):
+        raise InvalidInputError("max_violations", expected="an integer >= 1 or None",
+                                found=repr(max_violations))
     if method == "auto":
         method = "corollary" if structure.kind in REDUCED_TESTS else "product"
     spec = METHODS[method]

@@ -2,7 +2,7 @@ r"""Results of a QI check: :class:`Violation` and :class:`QIReport`."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 __all__ = ["Violation", "QIReport"]
 
@@ -46,7 +46,8 @@ class Violation:
     @property
     def inequality(self) -> str:
         """The violated inequality in the paper's notation."""
-        return f"S_{{{self.k},{self.h}}} Delta_{self.g} S_{{{self.l},{self.j}}} <= S_{{{self.k},{self.j}}}"
+        k, h, g, l, j = self.k, self.h, self.g, self.l, self.j  # noqa: E741
+        return f"S_{{{k},{h}}} Delta_{g} S_{{{l},{j}}} <= S_{{{k},{j}}}"
 
     def to_dict(self) -> dict[str, int]:
         """The JSON object of DESIGN.md: keys k, h, g, j, a, c, d, b."""
@@ -97,7 +98,6 @@ class QIReport:
     violations: tuple[Violation, ...] = ()
     violated_entries: int = 0
     tolerance: float | None = None
-    notes: tuple[str, ...] = field(default=())
 
     def to_dict(self) -> dict:
         """The JSON object of DESIGN.md (without the ``file`` key)."""

@@ -1,0 +1,1 @@
+"""Cross-method properties: every exact method against Definition 2 of the paper."""

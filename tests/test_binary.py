@@ -1,0 +1,125 @@
+"""qigraph.binary: the boolean kernel against naive loops (the paper's Section 2.1
+conventions X + X' := Struct(X + X'), XZ := Struct(XZ), X <= X' entrywise)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from qigraph import binary
+from qigraph.errors import InvalidInputError
+
+from .strategies import binary_matrices
+
+
+def naive_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """(XY)(i, j) = 1 iff X(i, t) = Y(t, j) = 1 for some t, by three loops."""
+    (rows, inner), cols = X.shape, Y.shape[1]
+    assert Y.shape[0] == inner
+    out = np.zeros((rows, cols), dtype=bool)
+    for i in range(rows):
+        for j in range(cols):
+            out[i, j] = any(bool(X[i, t]) and bool(Y[t, j]) for t in range(inner))
+    return out
+
+
+shapes = st.tuples(st.integers(0, 6), st.integers(0, 6), st.integers(0, 6))
+
+
+@settings(max_examples=100)
+@given(shapes.flatmap(lambda s: st.tuples(binary_matrices(s[0], s[1]),
+                                          binary_matrices(s[1], s[2]))))
+def test_product_equals_a_naive_triple_loop(pair):
+    X, Y = pair
+    out = binary.product(X, Y)
+    assert out.dtype == bool and out.shape == (X.shape[0], Y.shape[1])
+    assert np.array_equal(out, naive_product(X, Y))
+    # float32 operands, as produced by binary.operand, give the same product
+    assert np.array_equal(binary.product(binary.operand(X), binary.operand(Y)), out)
+
+
+def test_product_is_exact_when_the_inner_dimension_is_chunked(monkeypatch):
+    """The chunked path (inner dimension above EXACT_CHUNK) gives the same product."""
+    rng = np.random.default_rng(0)
+    X = rng.random((5, 11)) < 0.3
+    Y = rng.random((11, 4)) < 0.3
+    expected = naive_product(X, Y)
+    monkeypatch.setattr(binary, "EXACT_CHUNK", 3)
+    assert np.array_equal(binary.product(X, Y), expected)
+
+
+def test_product_counts_do_not_overflow_into_false_positives():
+    """A long inner dimension of ones stays exactly true and zeros stay false."""
+    X = np.ones((2, 5000), dtype=bool)
+    Y = np.zeros((5000, 3), dtype=bool)
+    Y[4999, 0] = True
+    assert binary.product(X, Y).astype(int).tolist() == [[1, 0, 0], [1, 0, 0]]
+
+
+def test_product_accepts_nested_lists_of_bools():
+    assert binary.product([[True, False]], [[False], [True]]).tolist() == [[False]]
+
+
+@settings(max_examples=60)
+@given(st.integers(1, 5).flatmap(lambda n: binary_matrices(n, n)), st.integers(0, 9))
+def test_power_is_repeated_product_with_identity_at_zero(Z, r):
+    expected = np.eye(Z.shape[0], dtype=bool)
+    for _ in range(r):
+        expected = naive_product(expected, Z)
+    assert np.array_equal(binary.power(Z, r), expected)
+
+
+def test_power_zero_is_identity_even_for_the_zero_matrix():
+    assert np.array_equal(binary.power(np.zeros((3, 3), bool), 0), np.eye(3, dtype=bool))
+    assert not binary.power(np.zeros((3, 3), bool), 1).any()
+
+
+@settings(max_examples=60)
+@given(st.tuples(st.integers(1, 5), st.integers(1, 5)).flatmap(
+    lambda s: st.tuples(binary_matrices(*s), binary_matrices(*s))))
+def test_excess_leq_and_add(pair):
+    X, Y = pair
+    ex = binary.excess(X, Y)
+    for i in range(X.shape[0]):
+        for j in range(X.shape[1]):
+            assert ex[i, j] == (X[i, j] and not Y[i, j])
+    assert binary.leq(X, Y) == all(X[i, j] <= Y[i, j] for i in range(X.shape[0])
+                                   for j in range(X.shape[1]))
+    assert binary.leq(X, X) and binary.leq(X, binary.add([X, Y]))
+    assert np.array_equal(binary.add([X, Y]), X | Y)
+
+
+def test_chain_and_struct():
+    S = np.array([[1, 0], [0, 1]], bool)
+    D = np.array([[0, 1], [0, 0]], bool)
+    assert binary.chain(S, D, S).astype(int).tolist() == [[0, 1], [0, 0]]
+    assert binary.struct([[0, -3], [0.5, 0]]).tolist() == [[False, True], [True, False]]
+    assert np.array_equal(binary.identity(2), np.eye(2, dtype=bool))
+
+
+def test_as_binary_accepts_bools_ints_and_float_zeros_and_ones_and_copies():
+    src = np.array([[True, False]])
+    out = binary.as_binary(src)
+    assert out.dtype == bool and out is not src
+    assert binary.as_binary([[0, 1]]).tolist() == [[False, True]]
+    assert binary.as_binary(np.array([[1.0, 0.0]])).tolist() == [[True, False]]
+
+
+@pytest.mark.parametrize("value, shape, message", [
+    ([[0, 2]], None, "S: expected entries 0 or 1, found 2 at [0, 1]"),
+    ([[0, -1]], None, "S: expected entries 0 or 1, found -1 at [0, 1]"),
+    ([[0.5]], None, "S: expected entries 0 or 1, found 0.5 at [0, 0]"),
+    ([[1, 0], [1]], None, "S: expected a rectangular matrix, found ragged rows"),
+    ([1, 0], None, "S: expected a 2-D matrix of 0/1, found a 1-D array"),
+    ([[[1]]], None, "S: expected a 2-D matrix of 0/1, found a 3-D array"),
+    ([["1", "0"]], None, "S: expected entries 0 or 1, found dtype <U1"),
+    ([[None]], None, "S: expected a 2-D matrix of 0/1, found non-numeric or ragged entries"),
+    ([[1, 0]], (2, 2), "S: expected shape (2, 2), found shape (1, 2)"),
+])
+def test_as_binary_errors_name_key_expected_and_found(value, shape, message):
+    with pytest.raises(InvalidInputError) as info:
+        binary.as_binary(value, key="S", shape=shape)
+    assert str(info.value) == message
+    assert info.value.key == "S"
