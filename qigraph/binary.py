@@ -11,17 +11,26 @@ for binary :math:`X, \hat X, Z`
 
 Every QI method in qigraph goes through :func:`product` and :func:`excess`.
 
-The boolean product is computed exactly: the 0/1 operands are multiplied in
-``float32`` by BLAS, so each entry of the result is the *count* of index pairs
-with ``X[i,l] = Y[l,j] = 1``.  Counts are integers no larger than the inner
-dimension, and ``float32`` represents every integer up to :math:`2^{24}` exactly,
-whatever the order of summation; the inner dimension is cut into chunks of at
-most :data:`EXACT_CHUNK` so the bound always holds.  The test ``count > 0`` is
-then exact: there is no tolerance anywhere in this module.
+The boolean product is computed exactly, one of two ways:
+
+* :func:`packed_product`: rows packed into 64-bit words and combined with bitwise OR
+  by a C kernel (``qigraph/_bitkernel.c``, the method of the Four Russians), which
+  skips zero bytes, so causal and sparse operands cost little;
+* :func:`counting_product`: the 0/1 operands multiplied in ``float32`` by BLAS, so
+  each entry of the result is the *count* of index pairs with
+  ``X[i,l] = Y[l,j] = 1``.  Counts are integers no larger than the inner dimension,
+  and ``float32`` represents every integer up to :math:`2^{24}` exactly, whatever the
+  order of summation; the inner dimension is cut into chunks of at most
+  :data:`EXACT_CHUNK` so the bound always holds, and ``count > 0`` is exact.
+
+:func:`product` takes the kernel for large products when it was compiled and BLAS
+otherwise.  There is no tolerance anywhere in this module.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Iterable
 
 import numpy as np
@@ -33,7 +42,10 @@ __all__ = [
     "as_binary",
     "struct",
     "product",
-    "operand",
+    "counting_product",
+    "packed_product",
+    "pack",
+    "unpack",
     "chain",
     "add",
     "leq",
@@ -44,6 +56,18 @@ __all__ = [
 
 EXACT_CHUNK = 1 << 24
 """Largest inner dimension of one float32 product whose counts are exact."""
+
+PACKED_WORK = 1 << 21
+"""Products with at least this many ``rows * inner * columns`` use the bit-packed kernel."""
+
+_THREADS = max(1, min(8, os.cpu_count() or 1))
+
+try:  # the C kernel is optional (setup.py); pack() assumes little-endian words
+    from . import _bitkernel
+except ImportError:  # pragma: no cover - depends on the installation
+    _bitkernel = None
+if sys.byteorder != "little":  # pragma: no cover
+    _bitkernel = None
 
 
 def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = None) -> np.ndarray:
@@ -119,6 +143,9 @@ def struct(Y) -> np.ndarray:
 def product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     r"""Boolean product :math:`XY := \mathrm{Struct}(XY)` of two binary matrices.
 
+    Large products go to the bit-packed kernel (:func:`packed_product`), small ones
+    to BLAS (:func:`counting_product`); both are exact, the choice is only speed.
+
     Examples
     --------
     >>> X = np.array([[1, 0], [1, 1]], bool)
@@ -126,35 +153,100 @@ def product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     array([[1, 0],
            [1, 1]])
     """
-    X = X if _is_operand(X) else np.asarray(X, dtype=bool)
-    Y = Y if _is_operand(Y) else np.asarray(Y, dtype=bool)
-    inner = X.shape[-1]
-    if inner == 0 or X.shape[0] == 0 or Y.shape[-1] == 0:
-        return np.zeros((X.shape[0], Y.shape[-1]), dtype=bool)
-    if inner <= EXACT_CHUNK:
-        return (operand(X) @ operand(Y)) > 0
-    out = np.zeros((X.shape[0], Y.shape[-1]), dtype=bool)
-    for start in range(0, inner, EXACT_CHUNK):
-        stop = start + EXACT_CHUNK
-        out |= product(X[:, start:stop], Y[start:stop])
-    return out
+    X = np.asarray(X, dtype=bool)
+    Y = np.asarray(Y, dtype=bool)
+    if X.ndim != 2 or Y.ndim != 2 or X.shape[1] != Y.shape[0]:
+        raise ValueError(f"product: shapes {X.shape} and {Y.shape} do not chain")
+    if _bitkernel is not None and X.shape[0] * X.shape[1] * Y.shape[1] >= PACKED_WORK:
+        return packed_product(X, Y)
+    return counting_product(X, Y)
 
 
-def operand(X: np.ndarray) -> np.ndarray:
-    """``X`` as a float32 0/1 operand of :func:`product`, to convert once and reuse.
-
-    :func:`product` accepts bool arrays and the float32 arrays this returns.
+def counting_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """The boolean product through float32 BLAS: ``count > 0``, with exact counts.
 
     Examples
     --------
-    >>> operand(np.eye(2, dtype=bool)).dtype
-    dtype('float32')
+    >>> counting_product(np.ones((2, 3), bool), np.eye(3, dtype=bool)).all()
+    np.True_
     """
-    return X if _is_operand(X) else np.asarray(X, dtype=bool).astype(np.float32)
+    X = np.asarray(X, dtype=bool)
+    Y = np.asarray(Y, dtype=bool)
+    out = np.zeros((X.shape[0], Y.shape[1]), dtype=bool)
+    for start in range(0, X.shape[1], EXACT_CHUNK):
+        stop = start + EXACT_CHUNK
+        out |= (X[:, start:stop].astype(np.float32) @ Y[start:stop].astype(np.float32)) > 0
+    return out
 
 
-def _is_operand(X) -> bool:
-    return isinstance(X, np.ndarray) and X.dtype == np.float32
+def packed_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """The boolean product through the bit-packed C kernel (method of the Four Russians).
+
+    Rows of ``X`` are shared out among threads (the kernel releases the GIL).
+
+    Raises
+    ------
+    RuntimeError
+        If the kernel ``qigraph._bitkernel`` was not compiled at installation.
+
+    Examples
+    --------
+    >>> X = np.random.default_rng(0).random((70, 130)) < 0.1
+    >>> Y = np.random.default_rng(1).random((130, 90)) < 0.1
+    >>> bool((packed_product(X, Y) == counting_product(X, Y)).all()) if _bitkernel else True
+    True
+    """
+    if _bitkernel is None:
+        raise RuntimeError("the bit-packed kernel qigraph._bitkernel is not built")
+    X = np.asarray(X, dtype=bool)
+    Y = np.asarray(Y, dtype=bool)
+    rows, inner = X.shape
+    A, B = pack(X), pack(Y)
+    out = np.zeros((rows, B.shape[1]), dtype=np.uint64)
+    threads = max(1, min(_THREADS, rows // 256))
+    bounds = np.linspace(0, rows, threads + 1).astype(int)
+
+    def run(lo: int, hi: int) -> None:
+        _bitkernel.or_product(A[lo:hi], B, out[lo:hi], hi - lo, inner, A.shape[1], B.shape[1])
+
+    if threads == 1:
+        run(0, rows)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(run, bounds[:-1], bounds[1:]))
+    return unpack(out, Y.shape[1])
+
+
+def pack(X: np.ndarray) -> np.ndarray:
+    """Pack the rows of a bool matrix into little-endian 64-bit words.
+
+    Bit ``i`` of row ``r`` is bit ``i % 64`` of word ``i // 64``.
+
+    Examples
+    --------
+    >>> pack(np.array([[1, 0, 1]], bool))
+    array([[5]], dtype=uint64)
+    """
+    X = np.asarray(X, dtype=bool)
+    words = -(-X.shape[1] // 64)
+    out = np.zeros((X.shape[0], 8 * words), dtype=np.uint8)
+    out[:, :-(-X.shape[1] // 8)] = np.packbits(X, axis=1, bitorder="little")
+    return out.view("<u8")
+
+
+def unpack(P: np.ndarray, columns: int) -> np.ndarray:
+    """Inverse of :func:`pack`: the first ``columns`` bits of each row as bool.
+
+    Examples
+    --------
+    >>> unpack(np.array([[5]], dtype=np.uint64), 3)
+    array([[ True, False,  True]])
+    """
+    bits = np.unpackbits(np.ascontiguousarray(P).view(np.uint8), axis=1, count=columns,
+                         bitorder="little")
+    return bits.view(bool)
 
 
 def chain(*factors: np.ndarray) -> np.ndarray:

@@ -12,8 +12,7 @@ it on its own:
     :math:`j` at once.
 ``product``
     the stacked test :math:`\mathbf S \boldsymbol\Delta \mathbf S \le \mathbf S`
-    (equation (binary_big)), computed block row by block row over the causal (block
-    lower-triangular) part only.
+    (equation (binary_big)), two products of the causal parts by the bit-packed kernel.
 ``elementwise``
     Rotkowitz and Lall's entrywise test
     :math:`\mathbf S(k,i)\boldsymbol\Delta(i,j)\mathbf S(j,l)(1-\mathbf S(k,l)) = 0`, one
@@ -163,57 +162,36 @@ def _product(plant: Plant, structure: InformationStructure, deltas) -> tuple[int
     if N < 2:
         return 0, found
     S = structure.stacked()
-    S32 = binary.operand(S[:N * m, :N * p])
-    # Block (h, l) of bold Delta is strip block N + l - h: Delta_{h-l-1} for l < h, else 0.
-    strip = np.zeros((p, 2 * N * m), dtype=np.float32)
-    for g in range(N - 1):
-        strip[:, (N - 1 - g) * m:(N - g) * m] = deltas[g]
-
-    def delta_rows(h0: int, h1: int, lo: int, hi: int) -> np.ndarray:
-        """Block rows h0..h1-1, block columns lo..hi-1 of bold Delta (float32)."""
-        return np.concatenate([strip[:, (N + lo - h) * m:(N + hi - h) * m]
-                               for h in range(h0, h1)])
-
-    # Tiles of T block rows: phi = Delta S and Phi = S phi are block lower triangular,
-    # so tile (I, J) needs inner blocks J0..I1-1 only.  One column tile J of phi is built,
-    # used for every Phi tile (K, J), and dropped.
-    T = max(1, _TILE // max(m, p))
-    for J0 in range(0, N - 1, T):
-        J1 = min(N, J0 + T)
-        cols = slice(J0 * p, J1 * p)
-        # phi_{h,j} = sum_{l=j}^{h-1} Delta_{h-l-1} S_{l,j}: rows h = J0+1..N-1.
-        phi = np.zeros(((N - J0 - 1) * p, (J1 - J0) * p), dtype=np.float32)
-        for H0 in range(J0 + 1, N, T):
-            H1 = min(N, H0 + T)
-            phi[(H0 - J0 - 1) * p:(H1 - J0 - 1) * p] = binary.product(
-                delta_rows(H0, H1, J0, H1 - 1), S32[J0 * m:(H1 - 1) * m, cols])
-        # Phi_{k,j} = sum_{h=j+1}^{k} S_{k,h} phi_{h,j}: rows k = J0+1..N-1.
-        for K0 in range(J0 + 1, N, T):
-            K1 = min(N, K0 + T)
-            rows = slice(K0 * m, K1 * m)
-            inner = slice((J0 + 1) * p, K1 * p)
-            Phi = binary.product(S32[rows, inner], phi[:(K1 - J0 - 1) * p])
-            for r, col in np.argwhere(binary.excess(Phi, S[rows, cols])):
-                (k, a), (j, b) = divmod(K0 * m + int(r), m), divmod(J0 * p + int(col), p)
-                i = np.flatnonzero(S[k * m + a, inner] & (phi[:(K1 - J0 - 1) * p, col] > 0))[0]
-                h, c = divmod((J0 + 1) * p + int(i), p)
-                moved = np.flatnonzero(strip[c, (N - h) * m:N * m] * S32[:h * m, j * p + b])[0]
-                l, d = divmod(int(moved), m)  # noqa: E741
-                found[(k, j, a, b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b)
+    Delta = _stacked_delta(deltas, N=N, m=m, p=p)
+    # Only the causal parts take part: phi = bold Delta bold S has block rows h = 1..N-1
+    # (inner blocks l = 0..N-2); Phi = bold S phi has block rows k = 1..N-1 (inner h >= 1).
+    phi = binary.product(Delta[p:N * p, :(N - 1) * m], S[:(N - 1) * m, :N * p])
+    Phi = binary.product(S[m:N * m, p:N * p], phi)
+    for r, col in np.argwhere(binary.excess(Phi, S[m:N * m, :N * p])):
+        (k, a), (j, b) = divmod(m + int(r), m), divmod(int(col), p)
+        i = np.flatnonzero(S[k * m + a, p:N * p] & phi[:, col])[0]
+        h, c = divmod(p + int(i), p)
+        moved = np.flatnonzero(Delta[h * p + c, :(N - 1) * m] & S[:(N - 1) * m, col])[0]
+        l, d = divmod(int(moved), m)  # noqa: E741
+        found[(k, j, a, b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b)
     return N * (N - 1) // 2, found
 
 
-_TILE = 1024
-"""Rows of one tile of the blocked product (a multiple of m or p is used)."""
+def _stacked_delta(deltas, *, N: int, m: int, p: int) -> np.ndarray:
+    r"""Bold :math:`\boldsymbol\Delta`: block :math:`(h, l)` is :math:`\Delta_{h-l-1}`
+    for :math:`l < h`, for the patterns given (the rest zero)."""
+    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
+    for g, delta in enumerate(deltas[:N]):
+        for l in range(N - g):  # noqa: E741
+            h = l + g + 1
+            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = delta
+    return Delta
 
 
 def _elementwise(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
-    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
-    for h in range(1, N + 1):
-        for l in range(h):  # noqa: E741
-            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
+    Delta = _stacked_delta(deltas, N=N, m=m, p=p)
     count, found = 0, {}
     for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
         rows = np.flatnonzero(S[:, i])

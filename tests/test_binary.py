@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from qigraph import binary
 from qigraph.errors import InvalidInputError
@@ -25,6 +26,9 @@ def naive_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     return out
 
 
+needs_kernel = pytest.mark.skipif(binary._bitkernel is None,
+                                  reason="the C kernel qigraph._bitkernel is not built")
+
 shapes = st.tuples(st.integers(0, 6), st.integers(0, 6), st.integers(0, 6))
 
 
@@ -36,8 +40,31 @@ def test_product_equals_a_naive_triple_loop(pair):
     out = binary.product(X, Y)
     assert out.dtype == bool and out.shape == (X.shape[0], Y.shape[1])
     assert np.array_equal(out, naive_product(X, Y))
-    # float32 operands, as produced by binary.operand, give the same product
-    assert np.array_equal(binary.product(binary.operand(X), binary.operand(Y)), out)
+    assert np.array_equal(binary.counting_product(X, Y), out)
+    if binary._bitkernel is not None:
+        assert np.array_equal(binary.packed_product(X, Y), out)
+
+
+@needs_kernel
+@pytest.mark.parametrize("shape", [(0, 5, 3), (4, 0, 3), (4, 5, 0), (1, 1, 1), (3, 7, 9),
+                                   (65, 129, 63), (300, 64, 200), (513, 8, 1)])
+def test_packed_kernel_on_awkward_shapes(shape):
+    """Word and byte boundaries, empty dimensions, and a row count that uses threads."""
+    rows, inner, cols = shape
+    rng = np.random.default_rng(rows * 1000 + inner + cols)
+    for density in (0.02, 0.3, 1.0):
+        X = rng.random((rows, inner)) < density
+        Y = rng.random((inner, cols)) < density
+        # integer matmul (numpy's own loops, not BLAS) as the reference at these sizes
+        expected = (X.astype(np.int64) @ Y.astype(np.int64)) > 0
+        assert np.array_equal(binary.packed_product(X, Y), expected)
+
+
+@given(arrays(bool, st.tuples(st.integers(0, 5), st.integers(0, 200))))
+def test_pack_round_trip(X):
+    P = binary.pack(X)
+    assert P.dtype == np.uint64 and P.shape == (X.shape[0], -(-X.shape[1] // 64))
+    assert np.array_equal(binary.unpack(P, X.shape[1]), X)
 
 
 def test_product_is_exact_when_the_inner_dimension_is_chunked(monkeypatch):
@@ -47,7 +74,7 @@ def test_product_is_exact_when_the_inner_dimension_is_chunked(monkeypatch):
     Y = rng.random((11, 4)) < 0.3
     expected = naive_product(X, Y)
     monkeypatch.setattr(binary, "EXACT_CHUNK", 3)
-    assert np.array_equal(binary.product(X, Y), expected)
+    assert np.array_equal(binary.counting_product(X, Y), expected)
 
 
 def test_product_counts_do_not_overflow_into_false_positives():

@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import qigraph as qg
-from qigraph import qi
+from qigraph import binary
 from qigraph.classes import REDUCED_TESTS
 
 from . import definition
@@ -217,23 +216,27 @@ def test_horizon_one_has_no_inequality_and_is_always_qi():
     assert qg.check(plant, qg.sensing([[1, 0], [0, 1]], horizon=1), method="corollary").qi
 
 
-# -- the blocked stacked product ----------------------------------------------------------
+# -- the stacked product on each kernel backend ----------------------------------------
 
+BACKENDS = {"packed": 0, "counting": 1 << 62}  # binary.PACKED_WORK forcing each backend
+
+
+def _force(backend, monkeypatch):
+    if backend == "packed" and binary._bitkernel is None:
+        pytest.skip("the C kernel qigraph._bitkernel is not built")
+    monkeypatch.setattr(binary, "PACKED_WORK", BACKENDS[backend])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @settings(max_examples=100)
-@given(cases(), st.sampled_from([1, 2, 3, 4, 6]))
-def test_product_method_is_independent_of_its_tile_size(case, tile):
-    """``product`` computes S Delta S <= S (eq. (binary_big)) in tiles of block rows; with
-    tiny tiles every tile boundary is crossed, and the violated entries are still exactly
-    Definition 2's."""
-    if not hasattr(qi, "_TILE"):
-        pytest.skip("qigraph.qi no longer tiles the product")
-    reference = definition.violated_entries(case.plant, case.structure)
-    saved = qi._TILE
-    qi._TILE = tile
-    try:
+@given(case=cases())
+def test_product_method_on_each_backend(backend, case):
+    """``product`` decides S Delta S <= S (eq. (binary_big)) with the bit-packed kernel and
+    with BLAS counts alike: the violated entries are exactly Definition 2's."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        _force(backend, monkeypatch)
         report = qg.check(case.plant, case.structure, method="product", max_violations=None)
-    finally:
-        qi._TILE = saved
+    reference = definition.violated_entries(case.plant, case.structure)
     assert {v.entry for v in report.violations} == reference
     deltas = definition.markov_patterns(case.plant, case.structure.horizon)
     for v in report.violations:
@@ -250,12 +253,10 @@ def _known_cases():
         yield f"chain-lower-{N}", chain, qg.sensing(np.tril(np.ones((3, 3), bool)), horizon=N)
 
 
-@pytest.mark.parametrize("tile", [1, 2, 3])
-def test_product_tiles_on_known_cases(tile, monkeypatch):
-    """Every example, and chains whose only violations have g >= 1, with tiny tiles."""
-    if not hasattr(qi, "_TILE"):
-        pytest.skip("qigraph.qi no longer tiles the product")
-    monkeypatch.setattr(qi, "_TILE", tile)
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_product_on_known_cases(backend, monkeypatch):
+    """Every example, and chains whose only violations have g >= 1, on each backend."""
+    _force(backend, monkeypatch)
     for name, plant, structure in _known_cases():
         report = qg.check(plant, structure, method="product", max_violations=None)
         assert {v.entry for v in report.violations} == definition.violated_entries(
