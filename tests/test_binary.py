@@ -3,6 +3,8 @@ conventions X + X' := Struct(X + X'), XZ := Struct(XZ), X <= X' entrywise)."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -150,3 +152,10 @@ def test_as_binary_errors_name_key_expected_and_found(value, shape, message):
         binary.as_binary(value, key="S", shape=shape)
     assert str(info.value) == message
     assert info.value.key == "S"
+
+
+@pytest.mark.skipif(not os.environ.get("CI"), reason="only CI promises a compiler")
+def test_the_c_kernel_is_built_in_ci():
+    """setup.py makes the kernel optional; CI installs with a compiler, so a silent build
+    failure there would leave the kernel untested: fail instead."""
+    assert binary._bitkernel is not None
