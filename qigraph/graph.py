@@ -60,25 +60,25 @@ def time_expanded_graph(structure: InformationStructure, deltas) -> nx.DiGraph:
 
 
 def path_closure(G: nx.DiGraph, *, max_violations: int | None = None
-                 ) -> tuple[int, list[Violation], int]:
+                 ) -> tuple[int, int, list[Violation]]:
     """Test path closure of the time-expanded graph ``G``.
 
     Returns
     -------
     paths : int
         Information-plant-information paths examined.
-    violations : list of Violation
-        One per missing edge (violated entry), with the first path found to it; at most
-        ``max_violations``, sorted by entry.
     missing : int
-        Number of missing direct edges.
+        Number of missing direct edges (violated entries).
+    violations : list of Violation
+        One per missing edge, with the first path found to it; at most
+        ``max_violations``, sorted by entry.
 
     Examples
     --------
     >>> import qigraph as qg
     >>> st = qg.sensing([[1, 0], [0, 1]], horizon=2)
     >>> G = time_expanded_graph(st, [np.array([[0, 1], [0, 0]], bool)])
-    >>> paths, violations, missing = path_closure(G)
+    >>> paths, missing, violations = path_closure(G)
     >>> paths, missing, violations[0].entry
     (1, 1, (1, 0, 0, 1))
     """
@@ -100,8 +100,7 @@ def path_closure(G: nx.DiGraph, *, max_violations: int | None = None
                     key = (k, j, a, b)
                     if key not in found:
                         found[key] = Violation(k=k, h=h, g=attrs["g"], j=j, a=a, c=c, d=d, b=b)
-    ordered = [found[key] for key in sorted(found)]
-    return paths, ordered[:max_violations], len(found)
+    return paths, len(found), [found[key] for key in sorted(found)[:max_violations]]
 
 
 def diameter(Z) -> int:

@@ -116,22 +116,27 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     spec = METHODS[method]
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
-    count, found = spec.run(plant, structure, deltas)
-    ordered = sorted(found.values(), key=lambda v: v.entry)
+    count, violated, violations = spec.run(plant, structure, deltas, limit=max_violations)
     return QIReport(
-        qi=not found, method=method, arithmetic=arithmetic, inequalities=count,
-        violations=tuple(ordered if max_violations is None else ordered[:max_violations]),
-        violated_entries=len(found),
+        qi=not violated, method=method, arithmetic=arithmetic, inequalities=count,
+        violations=tuple(violations), violated_entries=violated,
         tolerance=float(rtol) if arithmetic == "numeric" else None)
 
 
 # -- the methods -------------------------------------------------------------------------
-# Each returns (count, {entry (k, j, a, b): the first Violation found for it}).
+# Each returns (conditions examined, violated entries, the violations of the first `limit`
+# violated entries (k, j, a, b) in order, one each).
 
 Found = dict[tuple[int, int, int, int], Violation]
+Outcome = tuple[int, int, list[Violation]]
 
 
-def _theorem(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+def _first(found: Found, limit: int | None) -> tuple[int, list[Violation]]:
+    return len(found), [found[key] for key in sorted(found)[:limit]]
+
+
+def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
+             limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S, B = structure.stacked(), structure.blocks()
     count, found = 0, {}
@@ -153,28 +158,33 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas) -> tuple[int
                     d = int(np.flatnonzero(T[a] & B[l, j][:, b])[0])
                     c = int(np.flatnonzero(S_kh[a] & deltas[g][:, d])[0])
                     found[key] = Violation(k=k, h=h, g=g, j=j, a=int(a), c=c, d=d, b=b)
-    return count, found
+    return count, *_first(found, limit)
 
 
-def _product(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+def _product(plant: Plant, structure: InformationStructure, deltas, *,
+             limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
-    found: Found = {}
     if N < 2:
-        return 0, found
+        return 0, 0, []
     S = structure.stacked()
     Delta = _stacked_delta(deltas, N=N, m=m, p=p)
     # Only the causal parts take part: phi = bold Delta bold S has block rows h = 1..N-1
     # (inner blocks l = 0..N-2); Phi = bold S phi has block rows k = 1..N-1 (inner h >= 1).
     phi = binary.product(Delta[p:N * p, :(N - 1) * m], S[:(N - 1) * m, :N * p])
     Phi = binary.product(S[m:N * m, p:N * p], phi)
-    for r, col in np.argwhere(binary.excess(Phi, S[m:N * m, :N * p])):
-        (k, a), (j, b) = divmod(m + int(r), m), divmod(int(col), p)
-        i = np.flatnonzero(S[k * m + a, p:N * p] & phi[:, col])[0]
+    rows, cols = np.nonzero(binary.excess(Phi, S[m:N * m, :N * p]))
+    k, a = np.divmod(rows + m, m)
+    j, b = np.divmod(cols, p)
+    order = np.lexsort((b, a, j, k))[:limit]  # entries (k, j, a, b) in order
+    violations = []
+    for r, col in zip(rows[order].tolist(), cols[order].tolist(), strict=True):
+        (k_, a_), (j_, b_) = divmod(m + r, m), divmod(col, p)
+        i = np.flatnonzero(S[k_ * m + a_, p:N * p] & phi[:, col])[0]
         h, c = divmod(p + int(i), p)
         moved = np.flatnonzero(Delta[h * p + c, :(N - 1) * m] & S[:(N - 1) * m, col])[0]
         l, d = divmod(int(moved), m)  # noqa: E741
-        found[(k, j, a, b)] = Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b)
-    return N * (N - 1) // 2, found
+        violations.append(Violation(k=k_, h=h, g=h - l - 1, j=j_, a=a_, c=c, d=d, b=b_))
+    return N * (N - 1) // 2, len(rows), violations
 
 
 def _stacked_delta(deltas, *, N: int, m: int, p: int) -> np.ndarray:
@@ -188,7 +198,8 @@ def _stacked_delta(deltas, *, N: int, m: int, p: int) -> np.ndarray:
     return Delta
 
 
-def _elementwise(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
+                 limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
     Delta = _stacked_delta(deltas, N=N, m=m, p=p)
@@ -206,17 +217,18 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas) -> tuple
             (k, a), (j, b) = divmod(int(rows[r]), m), divmod(int(cols[s]), p)
             found.setdefault((k, j, a, b),
                              Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
-    return count, found
+    return count, *_first(found, limit)
 
 
-def _graph(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+def _graph(plant: Plant, structure: InformationStructure, deltas, *,
+           limit: int | None) -> Outcome:
     from .graph import path_closure, time_expanded_graph
 
-    paths, violations, _ = path_closure(time_expanded_graph(structure, deltas))
-    return paths, {v.entry: v for v in violations}
+    return path_closure(time_expanded_graph(structure, deltas), max_violations=limit)
 
 
-def _corollary(plant: Plant, structure: InformationStructure, deltas) -> tuple[int, Found]:
+def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
+               limit: int | None) -> Outcome:
     test = REDUCED_TESTS.get(structure.kind)
     if test is None:
         raise InvalidInputError(
@@ -227,7 +239,7 @@ def _corollary(plant: Plant, structure: InformationStructure, deltas) -> tuple[i
     found: Found = {}
     for v in violations:
         found.setdefault(v.entry, v)
-    return count, found
+    return count, *_first(found, limit)
 
 
 @dataclass(frozen=True)
