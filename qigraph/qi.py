@@ -172,19 +172,22 @@ def _product(plant: Plant, structure: InformationStructure, deltas, *,
     # (inner blocks l = 0..N-2); Phi = bold S phi has block rows k = 1..N-1 (inner h >= 1).
     phi = binary.product(Delta[p:N * p, :(N - 1) * m], S[:(N - 1) * m, :N * p])
     Phi = binary.product(S[m:N * m, p:N * p], phi)
-    rows, cols = np.nonzero(binary.excess(Phi, S[m:N * m, :N * p]))
-    k, a = np.divmod(rows + m, m)
-    j, b = np.divmod(cols, p)
-    order = np.lexsort((b, a, j, k))[:limit]  # entries (k, j, a, b) in order
-    violations = []
-    for r, col in zip(rows[order].tolist(), cols[order].tolist(), strict=True):
-        (k_, a_), (j_, b_) = divmod(m + r, m), divmod(col, p)
-        i = np.flatnonzero(S[k_ * m + a_, p:N * p] & phi[:, col])[0]
-        h, c = divmod(p + int(i), p)
-        moved = np.flatnonzero(Delta[h * p + c, :(N - 1) * m] & S[:(N - 1) * m, col])[0]
-        l, d = divmod(int(moved), m)  # noqa: E741
-        violations.append(Violation(k=k_, h=h, g=h - l - 1, j=j_, a=a_, c=c, d=d, b=b_))
-    return N * (N - 1) // 2, len(rows), violations
+    excess = binary.excess(Phi, S[m:N * m, :N * p])
+    violations: list[Violation] = []
+    for k in range(1, N):  # entries (k, j, a, b) in order, until `limit` are listed
+        if limit is not None and len(violations) >= limit:
+            break
+        block = excess[(k - 1) * m:k * m].reshape(m, N, p).transpose(1, 0, 2)
+        for j, a, b in zip(*(x.tolist() for x in np.nonzero(block)), strict=True):
+            if limit is not None and len(violations) >= limit:
+                break
+            col = j * p + b
+            i = np.flatnonzero(S[k * m + a, p:N * p] & phi[:, col])[0]
+            h, c = divmod(p + int(i), p)
+            moved = np.flatnonzero(Delta[h * p + c, :(N - 1) * m] & S[:(N - 1) * m, col])[0]
+            l, d = divmod(int(moved), m)  # noqa: E741
+            violations.append(Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
+    return N * (N - 1) // 2, int(np.count_nonzero(excess)), violations
 
 
 def _stacked_delta(deltas, *, N: int, m: int, p: int) -> np.ndarray:
