@@ -105,7 +105,7 @@ def _once(fn) -> float:
 
 
 def run(*, m: int, N: int, density: float, seed: int, baselines: tuple[str, ...],
-        repeat: int) -> None:
+        methods: tuple[str, ...] = (), repeat: int) -> None:
     rng = np.random.default_rng(seed)
     plant = banded_plant(m, rng=rng)
     t = time.perf_counter()
@@ -119,6 +119,12 @@ def run(*, m: int, N: int, density: float, seed: int, baselines: tuple[str, ...]
     t_auto, mem_auto, report = timed(lambda: qg.check(plant, structure), repeat=repeat)
     assert report.qi, "the closure must be QI"
     print(f"  auto ({report.method}): {t_auto:9.4f} s  peak {mem_auto / 2**20:8.1f} MiB")
+    for method in methods:
+        t_m, mem_m, rep = timed(lambda method=method: qg.check(plant, structure, method=method),
+                                repeat=repeat)
+        assert rep.qi, method
+        print(f"  method {method:<7}  {t_m:9.4f} s  peak {mem_m / 2**20:8.1f} MiB   "
+              f"auto is {t_m / t_auto:6.1f}x faster")
     for name in baselines:
         fn = {"loop": loop_baseline, "dense": dense_baseline}[name]
         t_base, mem_base, qi = timed(lambda fn=fn: fn(structure, deltas), repeat=1)
@@ -133,7 +139,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="only m = p = 20, N = 40")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    run(m=20, N=40, density=0.01, seed=args.seed, baselines=("loop", "dense"), repeat=5)
+    run(m=20, N=40, density=0.01, seed=args.seed, baselines=("loop", "dense"),
+        methods=("theorem",), repeat=5)
     if not args.quick:
         run(m=80, N=99, density=0.0005, seed=args.seed, baselines=("dense",), repeat=2)
 
