@@ -19,7 +19,7 @@ import numpy as np
 
 from . import classes
 from .errors import InvalidInputError
-from .plant import Plant
+from .plant import Plant, require_compatible
 from .rational import format_rational
 from .structure import InformationStructure
 
@@ -57,15 +57,7 @@ class Problem:
     """
 
     def __init__(self, plant: Plant, structure: InformationStructure, *, control=None):
-        if not isinstance(plant, Plant):
-            raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
-        if not isinstance(structure, InformationStructure):
-            raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
-                                    found=type(structure).__name__)
-        if (structure.inputs, structure.outputs) != (plant.m, plant.p):
-            raise InvalidInputError(
-                "structure", expected=f"blocks of shape (m, p) = {(plant.m, plant.p)}",
-                found=f"{(structure.inputs, structure.outputs)}")
+        require_compatible(plant, structure)
         if control is not None:
             raise InvalidInputError("control", expected="None (synthesis is not built yet)",
                                     found=type(control).__name__)

@@ -29,7 +29,7 @@ from . import binary
 from .errors import InvalidInputError
 from .rational import as_rational_matrix
 
-__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL"]
+__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "require_compatible"]
 
 ARITHMETICS = ("exact", "structural", "numeric")
 """The arithmetics in which Markov patterns can be computed."""
@@ -231,6 +231,36 @@ class Plant:
             yield np.abs(value) > rtol * scale
             X = A @ X
             bound = np.abs(A) @ bound
+
+
+def require_compatible(plant, structure) -> None:
+    """Check that ``plant`` is a :class:`Plant` and ``structure`` an information structure
+    whose blocks are ``(m, p)``, as the plant's inputs and outputs.
+
+    Raises
+    ------
+    InvalidInputError
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> require_compatible(Plant([[0]], [[1, 1]]), qg.sensing([[1]], horizon=2))
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: structure: expected blocks of shape (m, p) = (2, 1) to match the plant, found blocks of shape (1, 1)
+    """
+    from .structure import InformationStructure
+
+    if not isinstance(plant, Plant):
+        raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
+    if not isinstance(structure, InformationStructure):
+        raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
+                                found=type(structure).__name__)
+    if (structure.inputs, structure.outputs) != (plant.m, plant.p):
+        raise InvalidInputError(
+            "structure",
+            expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
+            found=f"blocks of shape {(structure.inputs, structure.outputs)}")
 
 
 def _identity(n: int) -> np.ndarray:

@@ -36,7 +36,7 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS
 from .errors import InvalidInputError
-from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
+from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
 from .report import QIReport, Violation
 from .structure import InformationStructure
 
@@ -97,16 +97,7 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     if arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
                                 found=repr(arithmetic))
-    if not isinstance(plant, Plant):
-        raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
-    if not isinstance(structure, InformationStructure):
-        raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
-                                found=type(structure).__name__)
-    if (structure.inputs, structure.outputs) != (plant.m, plant.p):
-        raise InvalidInputError(
-            "structure",
-            expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
-            found=f"blocks of shape {(structure.inputs, structure.outputs)}")
+    require_compatible(plant, structure)
     if max_violations is not None and (isinstance(max_violations, bool) or not isinstance(
             max_violations, int) or max_violations < 1):
         raise InvalidInputError("max_violations", expected="an integer >= 1 or None",
