@@ -24,7 +24,9 @@ The boolean product is computed exactly, one of two ways:
   :data:`EXACT_CHUNK` so the bound always holds, and ``count > 0`` is exact.
 
 :func:`product` takes the kernel for large products when it was compiled and BLAS
-otherwise.  There is no tolerance anywhere in this module.
+otherwise.  Large computations keep their matrices packed (:class:`Packed`,
+:func:`or_product`): an eighth of the memory of ``bool`` arrays.  There is no tolerance
+anywhere in this module.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,6 +47,8 @@ __all__ = [
     "product",
     "counting_product",
     "packed_product",
+    "Packed",
+    "or_product",
     "pack",
     "unpack",
     "chain",
@@ -182,8 +187,6 @@ def counting_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
 def packed_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """The boolean product through the bit-packed C kernel (method of the Four Russians).
 
-    Rows of ``X`` are shared out among threads (the kernel releases the GIL).
-
     Raises
     ------
     RuntimeError
@@ -198,16 +201,84 @@ def packed_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """
     if _bitkernel is None:
         raise RuntimeError("the bit-packed kernel qigraph._bitkernel is not built")
-    X = np.asarray(X, dtype=bool)
-    Y = np.asarray(Y, dtype=bool)
-    rows, inner = X.shape
-    A, B = pack(X), pack(Y)
-    out = np.zeros((rows, B.shape[1]), dtype=np.uint64)
+    return or_product(Packed.of(X), Packed.of(Y)).unpack()
+
+
+@dataclass(frozen=True)
+class Packed:
+    """A binary matrix with its rows packed into 64-bit words (see :func:`pack`).
+
+    The padding bits past ``columns`` are zero.  A :math:`8000 \times 8000` matrix takes
+    8 MB, an eighth of its ``bool`` array.
+
+    Examples
+    --------
+    >>> P = Packed.of(np.array([[1, 0, 1], [0, 1, 0]], bool))
+    >>> P.words.tolist(), P.rows, P.count(), P.column(1).tolist()
+    ([[5], [2]], 2, 3, [False, True])
+    """
+
+    words: np.ndarray
+    columns: int
+
+    @classmethod
+    def of(cls, X: np.ndarray) -> Packed:
+        """Pack a bool matrix."""
+        return cls(pack(X), np.shape(X)[1])
+
+    @property
+    def rows(self) -> int:
+        return self.words.shape[0]
+
+    def unpack(self) -> np.ndarray:
+        """The matrix as a bool array."""
+        return unpack(self.words, self.columns)
+
+    def row_range(self, start: int, stop: int) -> Packed:
+        """Rows ``start`` to ``stop - 1`` (a view)."""
+        return Packed(self.words[start:stop], self.columns)
+
+    def row(self, i: int) -> np.ndarray:
+        """Row ``i`` as a bool vector."""
+        return unpack(self.words[i:i + 1], self.columns)[0]
+
+    def column(self, j: int) -> np.ndarray:
+        """Column ``j`` as a bool vector."""
+        return ((self.words[:, j // 64] >> np.uint64(j % 64)) & np.uint64(1)).astype(bool)
+
+    def excess(self, other: Packed) -> Packed:
+        """``self & ~other``: the entries where ``self`` exceeds ``other`` (see :func:`excess`)."""
+        return Packed(self.words & ~other.words, self.columns)
+
+    def count(self) -> int:
+        """The number of ones."""
+        return int(np.bitwise_count(self.words).sum())
+
+
+def or_product(A: Packed, B: Packed) -> Packed:
+    """The boolean product of two packed matrices, packed.
+
+    Uses the C kernel when it was built, sharing the rows of ``A`` out among threads (the
+    kernel releases the GIL); else :func:`counting_product`.
+
+    Examples
+    --------
+    >>> I = Packed.of(np.eye(3, dtype=bool))
+    >>> (or_product(I, I).unpack() == np.eye(3, dtype=bool)).all()
+    np.True_
+    """
+    if A.columns != B.rows:
+        raise ValueError(f"or_product: {A.columns} columns do not chain with {B.rows} rows")
+    if _bitkernel is None:
+        return Packed.of(counting_product(A.unpack(), B.unpack()))
+    rows = A.rows
+    out = np.zeros((rows, B.words.shape[1]), dtype=np.uint64)
     threads = max(1, min(_THREADS, rows // 256))
-    bounds = np.linspace(0, rows, threads + 1).astype(int)
+    bounds = np.linspace(0, rows, threads + 1).astype(int).tolist()
 
     def run(lo: int, hi: int) -> None:
-        _bitkernel.or_product(A[lo:hi], B, out[lo:hi], hi - lo, inner, A.shape[1], B.shape[1])
+        _bitkernel.or_product(A.words[lo:hi], B.words, out[lo:hi], hi - lo, A.columns,
+                              A.words.shape[1], B.words.shape[1])
 
     if threads == 1:
         run(0, rows)
@@ -216,7 +287,7 @@ def packed_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
         with ThreadPoolExecutor(threads) as pool:
             list(pool.map(run, bounds[:-1], bounds[1:]))
-    return unpack(out, Y.shape[1])
+    return Packed(out, B.columns)
 
 
 def pack(X: np.ndarray) -> np.ndarray:
@@ -230,6 +301,8 @@ def pack(X: np.ndarray) -> np.ndarray:
     array([[5]], dtype=uint64)
     """
     X = np.asarray(X, dtype=bool)
+    if X.ndim != 2:
+        raise ValueError(f"pack: expected a 2-D array, found {X.ndim}-D")
     words = -(-X.shape[1] // 64)
     out = np.zeros((X.shape[0], 8 * words), dtype=np.uint8)
     out[:, :-(-X.shape[1] // 8)] = np.packbits(X, axis=1, bitorder="little")

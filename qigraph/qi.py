@@ -158,45 +158,53 @@ def _product(plant: Plant, structure: InformationStructure, deltas, *,
     if N < 2:
         return 0, 0, []
     S = structure.stacked()
-    Delta = _stacked_delta(deltas, N=N, m=m, p=p)
-    # Only the causal parts take part: phi = bold Delta bold S has block rows h = 1..N-1
-    # (inner blocks l = 0..N-2); Phi = bold S phi has block rows k = 1..N-1 (inner h >= 1).
-    phi = binary.product(Delta[p:N * p, :(N - 1) * m], S[:(N - 1) * m, :N * p])
-    Phi = binary.product(S[m:N * m, p:N * p], phi)
-    excess = binary.excess(Phi, S[m:N * m, :N * p])
+    # Only the causal parts take part, packed: phi = bold Delta bold S, block rows
+    # h = 1..N-1 over inner blocks l = 0..N-2; Phi = bold S phi, block rows k = 1..N-1
+    # over inner blocks h = 1..N-1; then Phi <= S on those rows.
+    Delta = _packed_delta(deltas, N=N, m=m, p=p)
+    phi = binary.or_product(Delta, binary.Packed.of(S[:(N - 1) * m, :N * p]))
+    Phi = binary.or_product(binary.Packed.of(S[m:N * m, p:N * p]), phi)
+    excess = Phi.excess(binary.Packed.of(S[m:N * m, :N * p]))
     violations: list[Violation] = []
     for k in range(1, N):  # entries (k, j, a, b) in order, until `limit` are listed
         if limit is not None and len(violations) >= limit:
             break
-        block = excess[(k - 1) * m:k * m].reshape(m, N, p).transpose(1, 0, 2)
-        for j, a, b in zip(*(x.tolist() for x in np.nonzero(block)), strict=True):
+        block = excess.row_range((k - 1) * m, k * m).unpack().reshape(m, N, p)
+        for j, a, b in zip(*(x.tolist() for x in np.nonzero(block.transpose(1, 0, 2))),
+                           strict=True):
             if limit is not None and len(violations) >= limit:
                 break
             col = j * p + b
-            i = np.flatnonzero(S[k * m + a, p:N * p] & phi[:, col])[0]
+            i = np.flatnonzero(S[k * m + a, p:N * p] & phi.column(col))[0]
             h, c = divmod(p + int(i), p)
-            moved = np.flatnonzero(Delta[h * p + c, :(N - 1) * m] & S[:(N - 1) * m, col])[0]
+            moved = np.flatnonzero(Delta.row((h - 1) * p + c) & S[:(N - 1) * m, col])[0]
             l, d = divmod(int(moved), m)  # noqa: E741
             violations.append(Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
-    return N * (N - 1) // 2, int(np.count_nonzero(excess)), violations
+    return N * (N - 1) // 2, excess.count(), violations
 
 
-def _stacked_delta(deltas, *, N: int, m: int, p: int) -> np.ndarray:
-    r"""Bold :math:`\boldsymbol\Delta`: block :math:`(h, l)` is :math:`\Delta_{h-l-1}`
-    for :math:`l < h`, for the patterns given (the rest zero)."""
-    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
-    for g, delta in enumerate(deltas[:N]):
-        for l in range(N - g):  # noqa: E741
-            h = l + g + 1
-            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = delta
-    return Delta
+def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
+    r"""Block rows :math:`h = 1..N-1`, block columns :math:`l = 0..N-2` of bold
+    :math:`\boldsymbol\Delta` (block :math:`\Delta_{h-l-1}` for :math:`l < h`), packed
+    one block row at a time."""
+    # strip block q is Delta_{N-2-q} for q <= N-2, zero after: block row h is the window
+    # of blocks N-1-h .. 2N-3-h.
+    strip = np.zeros((p, (2 * N - 2) * m), dtype=bool)
+    for g in range(N - 1):
+        strip[:, (N - 2 - g) * m:(N - 1 - g) * m] = deltas[g]
+    words = np.concatenate([binary.pack(strip[:, (N - 1 - h) * m:(2 * N - 2 - h) * m])
+                            for h in range(1, N)])
+    return binary.Packed(words, (N - 1) * m)
 
 
 def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
                  limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
-    Delta = _stacked_delta(deltas, N=N, m=m, p=p)
+    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)  # bold Delta, blocks (h, l)
+    for h in range(1, N + 1):
+        for l in range(h):  # noqa: E741
+            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
     count, found = 0, {}
     for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
         rows = np.flatnonzero(S[:, i])

@@ -62,6 +62,24 @@ def test_packed_kernel_on_awkward_shapes(shape):
         assert np.array_equal(binary.packed_product(X, Y), expected)
 
 
+def test_or_product_without_the_kernel_is_the_same(monkeypatch):
+    """Packed operands, and the BLAS fallback of or_product when no kernel was built."""
+    rng = np.random.default_rng(7)
+    X, Y = rng.random((300, 130)) < 0.2, rng.random((130, 77)) < 0.2
+    expected = (X.astype(np.int64) @ Y.astype(np.int64)) > 0
+    A, B = binary.Packed.of(X), binary.Packed.of(Y)
+    results = [binary.or_product(A, B)]
+    monkeypatch.setattr(binary, "_bitkernel", None)
+    results.append(binary.or_product(A, B))
+    for P in results:
+        assert P.columns == 77 and np.array_equal(P.unpack(), expected)
+        assert P.count() == int(expected.sum())
+        assert np.array_equal(P.column(5), expected[:, 5])
+        assert np.array_equal(P.row(299), expected[299])
+        assert np.array_equal(P.excess(binary.Packed.of(np.zeros_like(expected))).unpack(),
+                              expected)
+
+
 @given(arrays(bool, st.tuples(st.integers(0, 5), st.integers(0, 200))))
 def test_pack_round_trip(X):
     P = binary.pack(X)

@@ -218,13 +218,17 @@ def test_horizon_one_has_no_inequality_and_is_always_qi():
 
 # -- the stacked product on each kernel backend ----------------------------------------
 
-BACKENDS = {"packed": 0, "counting": 1 << 62}  # binary.PACKED_WORK forcing each backend
+BACKENDS = ("packed", "counting")
 
 
 def _force(backend, monkeypatch):
-    if backend == "packed" and binary._bitkernel is None:
-        pytest.skip("the C kernel qigraph._bitkernel is not built")
-    monkeypatch.setattr(binary, "PACKED_WORK", BACKENDS[backend])
+    """The C kernel everywhere, or BLAS counts everywhere (as without a compiler)."""
+    if backend == "packed":
+        if binary._bitkernel is None:
+            pytest.skip("the C kernel qigraph._bitkernel is not built")
+        monkeypatch.setattr(binary, "PACKED_WORK", 0)
+    else:
+        monkeypatch.setattr(binary, "_bitkernel", None)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
