@@ -18,6 +18,9 @@ __all__ = ["main"]
 LIST_INEQUALITIES = 12
 """The text report lists Theorem 1's inequalities one by one when there are this few."""
 
+LIST_VIOLATIONS = 20
+"""The text report spells out at most this many violations (JSON lists them all)."""
+
 EXIT_OK, EXIT_NOT_QI, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -30,7 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     from .plant import ARITHMETICS
-    from .qi import METHODS
+    from .qi import MAX_VIOLATIONS, METHODS
 
     parser = argparse.ArgumentParser(
         prog="qigraph",
@@ -44,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--method", default="auto", choices=["auto", *METHODS])
     check.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
     check.add_argument("--format", default="text", choices=["text", "json"])
+    check.add_argument("--max-violations", type=_positive, default=MAX_VIOLATIONS, metavar="N",
+                       help=f"violations to list per file, all counted (default {MAX_VIOLATIONS})")
     check.set_defaults(run=_check)
     return parser
 
@@ -57,7 +62,7 @@ def _check(args: argparse.Namespace) -> int:
         try:
             problem = load(path)
             report = check(problem.plant, problem.structure, method=args.method,
-                           arithmetic=args.arithmetic)
+                           arithmetic=args.arithmetic, max_violations=args.max_violations)
         except InvalidInputError as exc:
             text = str(exc) if exc.source else f"{path}: {exc}"
             print(f"qigraph: error: {text}", file=sys.stderr)
@@ -93,15 +98,26 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
         lines.append(f"  Theorem 1's {_plural(len(listed), 'inequality', 'inequalities')}:")
         lines += [f"    {q}   {'holds' if q.holds else 'VIOLATED'}" for q in listed]
     if not report.qi:
+        shown = report.violations[:LIST_VIOLATIONS]
         lines.append(f"  {_plural(report.violated_entries, 'violated entry', 'violated entries')}"
                      " of S"
-                     + (f"; the first {len(report.violations)}:"
-                        if len(report.violations) < report.violated_entries else ":"))
-        for v in report.violations:
+                     + (f"; the first {len(shown)}:" if len(shown) < report.violated_entries
+                        else ":"))
+        for v in shown:
             lines.append(f"    {v.inequality} fails at S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
                          "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
             lines.append(f"      {v.describe()}")
     return "\n".join(lines)
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, found {text!r}")
+    return value
 
 
 def _plural(count: int, one: str, many: str) -> str:

@@ -16,6 +16,7 @@ with qigraph's checker.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -25,6 +26,14 @@ from hypothesis import strategies as st
 import qigraph as qg
 
 from . import definition
+
+EXAMPLES_SCALE = int(os.environ.get("QIGRAPH_EXAMPLES_SCALE", "1"))
+"""Multiplies every test's ``max_examples``: ``QIGRAPH_EXAMPLES_SCALE=20`` for a long run."""
+
+
+def examples(n: int) -> int:
+    """``n`` hypothesis examples, times :data:`EXAMPLES_SCALE`."""
+    return n * EXAMPLES_SCALE
 
 __all__ = [
     "KINDS",

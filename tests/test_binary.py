@@ -14,7 +14,7 @@ from hypothesis.extra.numpy import arrays
 from qigraph import binary
 from qigraph.errors import InvalidInputError
 
-from .strategies import binary_matrices
+from .strategies import binary_matrices, examples
 
 
 def naive_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -34,7 +34,7 @@ needs_kernel = pytest.mark.skipif(binary._bitkernel is None,
 shapes = st.tuples(st.integers(0, 6), st.integers(0, 6), st.integers(0, 6))
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(shapes.flatmap(lambda s: st.tuples(binary_matrices(s[0], s[1]),
                                           binary_matrices(s[1], s[2]))))
 def test_product_equals_a_naive_triple_loop(pair):
@@ -109,7 +109,7 @@ def test_product_accepts_nested_lists_of_bools():
     assert binary.product([[True, False]], [[False], [True]]).tolist() == [[False]]
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(st.integers(1, 5).flatmap(lambda n: binary_matrices(n, n)), st.integers(0, 9))
 def test_power_is_repeated_product_with_identity_at_zero(Z, r):
     expected = np.eye(Z.shape[0], dtype=bool)
@@ -123,7 +123,7 @@ def test_power_zero_is_identity_even_for_the_zero_matrix():
     assert not binary.power(np.zeros((3, 3), bool), 1).any()
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(st.tuples(st.integers(1, 5), st.integers(1, 5)).flatmap(
     lambda s: st.tuples(binary_matrices(*s), binary_matrices(*s))))
 def test_excess_leq_and_add(pair):

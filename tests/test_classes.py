@@ -18,7 +18,7 @@ from qigraph.errors import InvalidInputError
 from qigraph.graph import diameter
 
 from . import definition
-from .strategies import as_events, binary_matrices, delay_entries, structures
+from .strategies import as_events, binary_matrices, delay_entries, examples, structures
 
 
 def bool_matmul(X, Y):
@@ -43,7 +43,7 @@ def saturation_index(Z) -> int:
 sizes = st.tuples(st.integers(1, 3), st.integers(1, 3), st.integers(1, 5))
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(sizes, st.data())
 def test_sensing_blocks(size, data):
     """Section 2, item 1: S_{k,j} = S for 0 <= j <= k <= N-1."""
@@ -58,7 +58,7 @@ def test_sensing_blocks(size, data):
     assert (st_.horizon, st_.inputs, st_.outputs) == (N, m, p)
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(sizes, st.data())
 def test_sensing_communication_blocks(size, data):
     """Lemma 4: S_{k,j} = Z^{min(D(Z), k-j)} S with Z's diagonal taken as 1; since the
@@ -105,7 +105,7 @@ def test_communication_matrix_is_m_by_m_not_m_by_p():
     assert st_.block(1, 0).astype(int).tolist() == [[1, 1, 1], [0, 1, 1]]
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(st.integers(1, 6).flatmap(lambda m: binary_matrices(m, m)))
 def test_communication_diameter_equals_networkx_diameter(Z):
     """D(Z): the least r with Z^r = Z^{r+1} equals the longest shortest path (networkx)."""
@@ -127,7 +127,7 @@ def delay_matrix(draw, m, p):
     return [[draw(delay_entries) for _ in range(p)] for _ in range(m)]
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(sizes, st.data())
 def test_delays_blocks(size, data):
     """Section 2, item 2: S_{k,l}(a, b) = 1 iff l <= k - d_ab; d = "inf" never."""
@@ -145,7 +145,7 @@ def test_delays_blocks(size, data):
     assert [[math.inf if x == "inf" else x for x in row] for row in d] == par.tolist()
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(sizes, st.data())
 def test_time_varying_delays_blocks(size, data):
     """Section 2, item 3: S_{k,l}(a, b) = 1 iff l <= k - e_ab(k)."""
@@ -309,7 +309,7 @@ def test_corollary_2_violations_are_theorem_1_tuples():
     assert qg.check(plant, fixed, method="corollary").qi and definition.is_qi(plant, fixed)
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(sizes, st.data())
 def test_any_structure_can_be_told_as_events(size, data):
     """Section 2: "controllers may measure, receive, memorize or forget any output

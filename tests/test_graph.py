@@ -10,10 +10,10 @@ import qigraph as qg
 from qigraph.graph import path_closure, time_expanded_graph
 
 from . import definition
-from .strategies import cases
+from .strategies import cases, examples
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(cases())
 def test_nodes_edges_and_attributes(case):
     plant, structure = case.plant, case.structure

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 
 import qigraph as qg
 
-from .strategies import cases
+from .strategies import cases, examples
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
@@ -105,7 +105,7 @@ def test_every_example_round_trips(path, suffix, tmp_path):
 _counter = itertools.count()
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(cases())
 def test_every_structure_type_round_trips_in_toml_and_json(tmp_path_factory, case):
     problem = qg.Problem(case.plant, case.structure)

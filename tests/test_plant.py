@@ -14,7 +14,7 @@ import qigraph as qg
 from qigraph.errors import InvalidInputError
 
 from . import definition
-from .strategies import any_plants, cancellation_plants
+from .strategies import any_plants, cancellation_plants, examples
 
 CANCELLATION = dict(A=[[1, 0], [0, 1]], B=[[1], [-1]], C=[[1, 1]])
 
@@ -92,7 +92,7 @@ def test_numeric_arithmetic_ignores_a_float_residue_but_exact_does_not_need_to()
     assert cancel.markov_pattern(0, arithmetic="structural").tolist() == [[True]]
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(cancellation_plants())
 def test_generated_cancellation_plants_cancel_exactly(plant):
     for g in range(4):
@@ -100,7 +100,7 @@ def test_generated_cancellation_plants_cancel_exactly(plant):
     assert plant.markov_pattern(0, arithmetic="structural")[0, 0]
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(any_plants(), st.integers(0, 6))
 def test_markov_patterns_equal_direct_fraction_powers(plant, count):
     expected = definition.markov_patterns(plant, count)
@@ -136,7 +136,7 @@ def test_markov_patterns_reject_bad_arguments():
         plant.markov_patterns(2, arithmetic="numeric", rtol=float("nan"))
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(any_plants(), st.integers(1, 5))
 def test_stacked_cb_equals_the_block_formula(plant, N):
     """Block (h, l) of bold CB is C A^{h-l-1} B for l < h <= N, zero otherwise

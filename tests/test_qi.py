@@ -13,7 +13,7 @@ from qigraph import binary
 from qigraph.classes import REDUCED_TESTS
 
 from . import definition
-from .strategies import cases
+from .strategies import cases, examples
 from .validity import assert_valid
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -232,7 +232,7 @@ def _force(backend, monkeypatch):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(case=cases())
 def test_product_method_on_each_backend(backend, case):
     """``product`` decides S Delta S <= S (eq. (binary_big)) with the bit-packed kernel and

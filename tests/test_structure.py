@@ -11,7 +11,7 @@ import qigraph as qg
 from qigraph.errors import InvalidInputError
 
 from . import definition
-from .strategies import binary_matrices, structures
+from .strategies import binary_matrices, examples, structures
 
 IS = qg.InformationStructure
 
@@ -23,7 +23,7 @@ def block_maps(draw):
     return {key: draw(binary_matrices(m, p)) for key in sorted(keys)}, m, p, N
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(block_maps())
 def test_from_blocks_and_from_stacked_round_trip(args):
     """Stacked row k m + a, column j p + b holds S_{k,j}[a, b]; unlisted blocks, blocks
@@ -135,7 +135,7 @@ def test_issubset_and_equality():
     assert "entries=1" in repr(small)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(st.integers(1, 3), st.integers(1, 3), st.integers(1, 4), st.data())
 def test_every_class_builds_a_causal_structure(m, p, N, data):
     """Whatever the class, S is causal (zero above the block diagonal) with a zero last

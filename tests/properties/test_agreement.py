@@ -18,11 +18,11 @@ import qigraph as qg
 from qigraph.classes import REDUCED_TESTS
 
 from .. import definition
-from ..strategies import cases, plants, structures
+from ..strategies import cases, examples, plants, structures
 from ..validity import EXACT, assert_report_shape, assert_valid
 
 
-@settings(max_examples=400)
+@settings(max_examples=examples(400))
 @given(cases())
 def test_every_method_agrees_with_definition_2(case):
     """Theorem 1 (and its stacked, entrywise and graph forms, and the corollaries) decide
@@ -57,7 +57,7 @@ def test_every_method_agrees_with_definition_2(case):
             qg.check(plant, structure, method="corollary")
 
 
-@settings(max_examples=120)
+@settings(max_examples=examples(120))
 @given(cases(), st.integers(0, 2**32 - 1))
 def test_definition_2_with_explicit_matrices(case, seed):
     """The reference itself, against Definition 2 with explicit matrices: for random exact
@@ -88,7 +88,7 @@ def test_definition_2_with_explicit_matrices(case, seed):
         assert outside[entry] == definition.markov_parameters(plant, v.g + 1)[v.g][v.c][v.d]
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(cases())
 def test_structural_arithmetic_over_approximates_exact(case):
     """Struct(C) Struct(A)^g Struct(B) contains Struct(C A^g B), so every exact violation
@@ -110,7 +110,7 @@ def test_structural_arithmetic_over_approximates_exact(case):
         assert_valid(v, plant, structure, list(deltas), arithmetic="structural")
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(plants(rational=False))
 def test_numeric_arithmetic_is_exact_on_small_integer_plants(plant):
     """With integer entries in -2..2 and n <= 4, every nonzero C A^g B entry is an integer
@@ -122,7 +122,7 @@ def test_numeric_arithmetic_is_exact_on_small_integer_plants(plant):
         assert np.array_equal(exact[g], numeric[g]), g
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(plants(), st.data())
 def test_corollaries_with_the_horizon_equal_theorem_1_for_every_horizon(plant, data):
     """Corollaries 1 and 2 with g <= min(n, N-1) - 1 decide QI for every horizon N, also
