@@ -84,7 +84,7 @@ def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
     Z = binary.as_binary(Z, key="Z", shape=(m, m)) | binary.identity(m)
     N = _horizon(horizon)
     D = communication_diameter(Z)
-    powers = [binary.product(binary.power(Z, min(D, r)), S) for r in range(N)]
+    powers = _propagated(S, Z, count=N)
     stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
     for k in range(N):
         for j in range(k + 1):
@@ -272,13 +272,25 @@ def sensing_communication_test(structure: InformationStructure, deltas, *, n: in
     """
     S, Z, D = (structure.parameters[key] for key in ("S", "Z", "diameter"))
     N = structure.horizon
-    ZrS = [binary.product(binary.power(Z, r), S) for r in range(N)]
+    ZrS = _propagated(S, Z, count=N)
     count, out = 0, []
     for g in range(min(n, N - 1)):
         for r in range(min(D, N - 2 - g) + 1):
             count += 1
             out += _violations(S, deltas[g], ZrS[r], ZrS[g + r + 1], k=g + r + 1, g=g)
     return count, out
+
+
+def _propagated(S: np.ndarray, Z: np.ndarray, *, count: int) -> list[np.ndarray]:
+    r""":math:`Z^r S` for :math:`r = 0, \dots, count-1` (equal to
+    :math:`Z^{\min(\mathcal D(Z), r)} S`, as :math:`Z \ge I`)."""
+    out = [S]
+    while len(out) < count:
+        nxt = binary.product(Z, out[-1])
+        if np.array_equal(nxt, out[-1]):  # stopped growing: r >= D(Z) from here on
+            return (out + [nxt] * count)[:count]
+        out.append(nxt)
+    return out[:count]
 
 
 def _violations(S, delta, X, bound, *, k: int, g: int) -> list[Violation]:
