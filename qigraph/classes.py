@@ -37,6 +37,8 @@ __all__ = [
     "time_varying_delays",
     "events",
     "communication_diameter",
+    "sensing_test",
+    "sensing_communication_test",
     "REDUCED_TESTS",
 ]
 
