@@ -108,7 +108,7 @@ def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = Non
         raise InvalidInputError(key, expected="a rectangular matrix", found="ragged rows") from None
     if arr.dtype == object or arr.ndim != 2:
         raise InvalidInputError(
-            key, expected="a 2-D matrix of 0/1", found=_describe(value, arr)
+            key, expected="a 2-D matrix of 0/1", found=_describe(arr)
         ) from None
     if shape is not None and arr.shape != tuple(shape):
         raise InvalidInputError(key, expected=f"shape {tuple(shape)}", found=f"shape {arr.shape}")
@@ -123,10 +123,8 @@ def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = Non
     return arr == 1
 
 
-def _describe(value, arr: np.ndarray) -> str:
-    if arr.dtype == object:
-        return "non-numeric or ragged entries"
-    return f"a {arr.ndim}-D array" if arr.ndim != 2 else f"{type(value).__name__}"
+def _describe(arr: np.ndarray) -> str:
+    return "non-numeric or ragged entries" if arr.dtype == object else f"a {arr.ndim}-D array"
 
 
 def struct(Y) -> np.ndarray:
