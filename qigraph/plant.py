@@ -28,6 +28,7 @@ import numpy as np
 from . import binary
 from .errors import InvalidInputError
 from .rational import as_rational_matrix
+from .structure import InformationStructure
 
 __all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "require_compatible"]
 
@@ -249,8 +250,6 @@ def require_compatible(plant, structure) -> None:
         ...
     qigraph.errors.InvalidInputError: structure: expected blocks of shape (m, p) = (2, 1) to match the plant, found blocks of shape (1, 1)
     """
-    from .structure import InformationStructure
-
     if not isinstance(plant, Plant):
         raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
     if not isinstance(structure, InformationStructure):

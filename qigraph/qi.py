@@ -12,7 +12,7 @@ it on its own:
     :math:`j` at once.
 ``product``
     the stacked test :math:`\mathbf S \boldsymbol\Delta \mathbf S \le \mathbf S`
-    (equation (binary_big)), two products of the causal parts by the bit-packed kernel.
+    (equation (binary_big)), two products of the causal parts, kept bit-packed.
 ``elementwise``
     Rotkowitz and Lall's entrywise test
     :math:`\mathbf S(k,i)\boldsymbol\Delta(i,j)\mathbf S(j,l)(1-\mathbf S(k,l)) = 0`, one
@@ -37,7 +37,7 @@ from . import binary
 from .classes import REDUCED_TESTS
 from .errors import InvalidInputError
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
-from .report import QIReport, Violation
+from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
 
 __all__ = ["check", "METHODS", "Inequality", "theorem_inequalities"]
@@ -273,8 +273,7 @@ class Inequality:
     holds: bool
 
     def __str__(self) -> str:
-        return (f"S_{{{self.k},{self.h}}} Delta_{self.g} S_{{{self.h - self.g - 1},{self.j}}}"
-                f" <= S_{{{self.k},{self.j}}}")
+        return inequality_text(self.k, self.h, self.g, self.j)
 
 
 def theorem_inequalities(plant: Plant, structure: InformationStructure, *,

@@ -4,7 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Violation", "QIReport"]
+__all__ = ["Violation", "QIReport", "inequality_text"]
+
+
+def inequality_text(k: int, h: int, g: int, j: int) -> str:
+    """Theorem 1's inequality for ``(k, h, g, j)`` in the paper's notation.
+
+    Examples
+    --------
+    >>> inequality_text(2, 2, 1, 0)
+    'S_{2,2} Delta_1 S_{0,0} <= S_{2,0}'
+    """
+    return f"S_{{{k},{h}}} Delta_{g} S_{{{h - g - 1},{j}}} <= S_{{{k},{j}}}"
 
 
 @dataclass(frozen=True, order=True)
@@ -46,8 +57,7 @@ class Violation:
     @property
     def inequality(self) -> str:
         """The violated inequality in the paper's notation."""
-        k, h, g, l, j = self.k, self.h, self.g, self.l, self.j  # noqa: E741
-        return f"S_{{{k},{h}}} Delta_{g} S_{{{l},{j}}} <= S_{{{k},{j}}}"
+        return inequality_text(self.k, self.h, self.g, self.j)
 
     def to_dict(self) -> dict[str, int]:
         """The JSON object of DESIGN.md: keys k, h, g, j, a, c, d, b."""
