@@ -9,7 +9,7 @@ import pytest
 import qigraph
 
 MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rational", "report",
-           "structure", "cli"]
+           "structure", "cli", "cli.check"]
 
 
 @pytest.mark.parametrize("name", MODULES)
