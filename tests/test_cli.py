@@ -130,6 +130,18 @@ def test_python_m_qigraph_entry_point():
     assert proc.stderr == ""
 
 
+def test_a_reader_closing_the_pipe_early_ends_the_run_quietly():
+    """``qigraph check ... | head -n 1``: no BrokenPipeError traceback, exit 141."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    files = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "examples").glob("*.toml"))
+    with subprocess.Popen([sys.executable, "-m", "qigraph", "check", *files * 100], cwd=ROOT,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env) as proc:
+        proc.stdout.readline()
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=120) == 141
+    assert "Traceback" not in err and err == ""
+
 # -- one table of bad inputs -------------------------------------------------------------------
 
 PLANT = """[plant]

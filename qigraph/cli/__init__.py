@@ -10,17 +10,19 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
 from ..errors import InvalidInputError
 
-__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_NO", "EXIT_OK", "main", "plural", "positive",
-           "report_error"]
+__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_NO", "EXIT_OK", "main",
+           "plural", "positive", "report_error"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_BROKEN_PIPE = 128 + 13
 
-COMMANDS = ("check",)
+COMMANDS = ("check", "certify", "verify", "explain", "closure", "solve")
 """The submodules of :mod:`qigraph.cli`, one per command, in the order ``--help`` lists them.
 Each defines ``add_parser(subparsers)``, which registers the command and sets ``run``."""
 
@@ -28,10 +30,8 @@ Each defines ``add_parser(subparsers)``, which registers the command and sets ``
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code.
 
-    Examples
-    --------
-    >>> main(["check", "examples/paper-example-1.toml", "--format", "json"])  # doctest: +SKIP
-    0
+    A reader that closes the pipe early (``qigraph check ... | head``) ends the run quietly
+    with the shell's code for SIGPIPE, 141.
     """
     parser = argparse.ArgumentParser(
         prog="qigraph",
@@ -41,7 +41,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
     args = parser.parse_args(argv)
-    return args.run(args)
+    try:
+        status = args.run(args)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    return status
 
 
 def report_error(exc: InvalidInputError, *, path: str) -> int:
