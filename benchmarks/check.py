@@ -23,7 +23,7 @@ import tracemalloc
 import numpy as np
 
 import qigraph as qg
-from qigraph import binary
+from qigraph.nearest import close_stacked
 
 
 def banded_plant(n: int, *, rng: np.random.Generator) -> qg.Plant:
@@ -38,27 +38,12 @@ def banded_plant(n: int, *, rng: np.random.Generator) -> qg.Plant:
 
 def closed_structure(deltas, *, N: int, m: int, p: int, density: float,
                      rng: np.random.Generator) -> qg.InformationStructure:
-    """A random causal structure closed under S <- S + S Delta S, one block row at a time.
-
-    Block row k of S Delta S only involves block rows < k through phi = Delta S, so the
-    rows can be closed in time order: row k is iterated to its fixpoint while the rows
-    before it are final.
-    """
+    """A random causal structure closed under S <- S + S Delta S (the QI closure,
+    :func:`qigraph.nearest.close_stacked`, one block row at a time)."""
     S = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
     for k in range(N):
         S[k * m:(k + 1) * m, :(k + 1) * p] = rng.random((m, (k + 1) * p)) < density
-    toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
-    phi = np.zeros((N * p, N * p), dtype=bool)
-    for k in range(1, N):
-        # phi block row k = sum_g Delta_g S_{k-g-1, .}: rows < k, already closed.
-        phi[k * p:(k + 1) * p, :k * p] = binary.product(toeplitz[:, -m * k:], S[:m * k, :k * p])
-        row = S[k * m:(k + 1) * m, :(k + 1) * p]
-        while True:
-            grown = row | binary.product(row[:, p:], phi[p:(k + 1) * p, :(k + 1) * p])
-            if np.array_equal(grown, row):
-                break
-            row = grown
-        S[k * m:(k + 1) * m, :(k + 1) * p] = row
+    S = close_stacked(S, deltas, horizon=N, inputs=m, outputs=p)
     return qg.InformationStructure.from_stacked(S, horizon=N, inputs=m, outputs=p)
 
 

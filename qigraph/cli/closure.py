@@ -1,0 +1,69 @@
+"""``qigraph closure FILE [--subset] --out FILE``: write the nearest QI structure.
+
+Without ``--subset``, the QI closure (the smallest QI structure containing S); with it,
+a maximal QI sub-structure (maximal, not necessarily maximum).  The output is a problem
+file with the same plant (and ``[control]`` section, if any), TOML or JSON by its
+extension.  Exits 0 when written, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import InvalidInputError
+from . import EXIT_OK, plural, report_error
+
+__all__ = ["add_parser"]
+
+LIST_CHANGES = 10
+"""The summary line names at most this many added or removed entries."""
+
+
+def add_parser(sub) -> None:
+    """Register ``closure`` on the ``argparse`` subparsers ``sub``."""
+    from ..plant import ARITHMETICS
+
+    cmd = sub.add_parser("closure", help="write the nearest QI structure as a problem file",
+                         description="Write the QI closure of the structure (or, with --subset, "
+                                     "a maximal QI sub-structure) as a problem file with the "
+                                     "same plant. Exit 0 written, 2 on bad input.")
+    cmd.add_argument("file", metavar="FILE", help="problem file (TOML or JSON)")
+    cmd.add_argument("--subset", action="store_true",
+                     help="a maximal QI sub-structure instead of the closure")
+    cmd.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
+    cmd.add_argument("--out", required=True, metavar="FILE",
+                     help="problem file to write (.json for JSON, else TOML)")
+    cmd.set_defaults(run=_closure)
+
+
+def _closure(args: argparse.Namespace) -> int:
+    from ..io import Problem, dump, load
+    from ..nearest import closure, maximal_subset
+
+    try:
+        problem = load(args.file)
+        build = maximal_subset if args.subset else closure
+        structure = build(problem.plant, problem.structure, arithmetic=args.arithmetic)
+        out = Problem(problem.plant, structure, control=problem.control)
+    except InvalidInputError as exc:
+        return report_error(exc, path=args.file)
+    try:
+        dump(out, args.out)
+    except OSError as exc:
+        return report_error(InvalidInputError(
+            "--out", expected="a writable file", found=exc.strerror or type(exc).__name__,
+            source=args.out), path=args.out)
+    before, after = int(problem.structure.stacked().sum()), int(structure.stacked().sum())
+    changed = problem.structure.stacked() ^ structure.stacked()
+    m, p = structure.inputs, structure.outputs
+    names = [f"S_{{{r // m},{s // p}}}[{r % m}, {s % p}]" for r, s in zip(*changed.nonzero(),
+                                                                          strict=True)]
+    if args.subset:
+        what = f"a maximal QI sub-structure, {plural(before - after, 'entry', 'entries')} removed"
+    else:
+        what = f"the QI closure, {plural(after - before, 'entry', 'entries')} added"
+    if names:
+        what += ": " + ", ".join(names[:LIST_CHANGES]) + (
+            f" and {len(names) - LIST_CHANGES} more" if len(names) > LIST_CHANGES else "")
+    print(f"{args.file}: wrote {args.out}: {what}")
+    return EXIT_OK
