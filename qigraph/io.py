@@ -43,8 +43,9 @@ class Problem:
     ----------
     plant : Plant
     structure : InformationStructure
-    control : None
-        Reserved for the ``[control]`` section of ``qigraph solve``.
+    control : qigraph.Control, optional
+        The ``[control]`` section (Problem 2's data) for ``qigraph solve``; its sizes
+        must match the plant.
 
     Examples
     --------
@@ -59,8 +60,15 @@ class Problem:
     def __init__(self, plant: Plant, structure: InformationStructure, *, control=None):
         require_compatible(plant, structure)
         if control is not None:
-            raise InvalidInputError("control", expected="None (synthesis is not built yet)",
-                                    found=type(control).__name__)
+            from .synthesis.control import Control
+
+            if not isinstance(control, Control):
+                raise InvalidInputError("control", expected="a qigraph.Control or None",
+                                        found=type(control).__name__)
+            try:
+                control.require_compatible(plant)
+            except InvalidInputError as exc:
+                raise exc.within(prefix="control") from None
         self.plant = plant
         self.structure = structure
         self.control = control
@@ -68,7 +76,10 @@ class Problem:
     def to_dict(self) -> dict:
         """The problem file's tree, JSON-ready, with exact rationals as ints or strings."""
         plant = {key: _rational_rows(getattr(self.plant, key)) for key in "ABCDH"}
-        return {"plant": plant, "structure": _structure_tree(self.structure)}
+        tree = {"plant": plant, "structure": _structure_tree(self.structure)}
+        if self.control is not None:
+            tree["control"] = self.control.to_dict()
+        return tree
 
     def __repr__(self) -> str:
         return f"Problem({self.plant!r}, {self.structure!r})"
@@ -160,7 +171,7 @@ def _parse(text: str, *, format: str) -> dict:
 
 
 def _problem(tree: dict) -> Problem:
-    _keys(tree, "", required=("plant", "structure"), optional=())
+    _keys(tree, "", required=("plant", "structure"), optional=("control",))
     plant_tree = _table(tree["plant"], "plant")
     _keys(plant_tree, "plant", required=("A", "B"), optional=("C", "D", "H"))
     try:
@@ -169,7 +180,15 @@ def _problem(tree: dict) -> Problem:
     except InvalidInputError as exc:
         raise exc.within(prefix="plant") from None
     structure = _structure(_table(tree["structure"], "structure"), plant)
-    return Problem(plant, structure)
+    control = None
+    if "control" in tree:
+        from .synthesis.control import Control
+
+        try:
+            control = Control.from_dict(_table(tree["control"], "control"), plant=plant)
+        except InvalidInputError as exc:
+            raise exc.within(prefix="control") from None
+    return Problem(plant, structure, control=control)
 
 
 def _structure(tree: dict, plant: Plant) -> InformationStructure:
@@ -258,6 +277,13 @@ def _binary(value, key: str, *, shape: tuple[int, int], expected: str) -> np.nda
         raise InvalidInputError(key, expected=expected,
                                 found=f"shape {found_shape}" if len(set(lengths)) <= 1
                                 else f"rows of lengths {lengths}")
+    if {type(x) for row in value for x in row} <= {int}:  # the usual file: one fast pass
+        try:
+            array = np.array(value, dtype=np.int64).reshape(shape)
+        except OverflowError:  # an integer beyond int64: certainly not 0 or 1, said below
+            array = None
+        if array is not None and ((array == 0) | (array == 1)).all():
+            return array == 1
     for i, row in enumerate(value):
         for j, x in enumerate(row):
             if isinstance(x, bool) or x not in (0, 1) or isinstance(x, float):
@@ -335,16 +361,23 @@ def _toml(tree: dict) -> str:
     """A TOML document for the problem tree (tables of scalars, matrices, arrays of tables)."""
     lines: list[str] = []
     for name, table in tree.items():
-        plain = {k: v for k, v in table.items() if not _is_table_array(v)}
-        lines.append(f"[{name}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in plain.items()]
-        for k, v in table.items():
-            if _is_table_array(v):
-                for item in v:
-                    lines += ["", f"[[{name}.{k}]]"]
-                    lines += [f"{ik} = {_toml_value(iv)}" for ik, iv in item.items()]
-        lines.append("")
+        _toml_table(name, table, lines)
     return "\n".join(lines)
+
+
+def _toml_table(name: str, table: dict, lines: list[str]) -> None:
+    plain = {k: v for k, v in table.items() if not _is_table_array(v) and not isinstance(v, dict)}
+    lines.append(f"[{name}]")
+    lines += [f"{k} = {_toml_value(v)}" for k, v in plain.items()]
+    for k, v in table.items():
+        if _is_table_array(v):
+            for item in v:
+                lines += ["", f"[[{name}.{k}]]"]
+                lines += [f"{ik} = {_toml_value(iv)}" for ik, iv in item.items()]
+    lines.append("")
+    for k, v in table.items():
+        if isinstance(v, dict):
+            _toml_table(f"{name}.{k}", v, lines)
 
 
 def _is_table_array(value) -> bool:

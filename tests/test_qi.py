@@ -117,7 +117,7 @@ def test_forgetting_y0_3_at_time_2_breaks_example_1():
     assert entry == (2 * 2 + 0, 0 * 3 + 2)
 
 
-@pytest.mark.parametrize("name, exact, structural", [
+EXAMPLE_VERDICTS = [
     ("paper-example-1.toml", True, True),
     ("paper-example-1-events.toml", True, True),
     ("not-qi-forgetting.toml", False, False),
@@ -126,11 +126,15 @@ def test_forgetting_y0_3_at_time_2_breaks_example_1():
     ("sensing-chain.toml", True, True),
     ("sensing-communication-ring.toml", True, True),
     ("time-varying-delays-chain.toml", True, True),
-])
+    ("synthesis-chain.toml", True, True),
+    ("synthesis-not-qi.toml", False, False),
+]
+"""Every bundled example with its verdict in exact and in structural arithmetic."""
+
+
+@pytest.mark.parametrize("name, exact, structural", EXAMPLE_VERDICTS)
 def test_examples_verdicts(name, exact, structural):
     path = ROOT / "examples" / name
-    if not path.exists():
-        pytest.skip(f"{name} is not in examples/")
     problem = qg.load(path)
     assert definition.is_qi(problem.plant, problem.structure) == exact
     for method in methods_for(problem.structure):
@@ -141,9 +145,7 @@ def test_examples_verdicts(name, exact, structural):
 
 def test_every_example_has_a_verdict_test():
     names = {p.name for p in (ROOT / "examples").glob("*.toml")}
-    tested = {"paper-example-1.toml", "paper-example-1-events.toml", "not-qi-forgetting.toml",
-              "cancellation.toml", "delays-chain.toml", "sensing-chain.toml",
-              "sensing-communication-ring.toml", "time-varying-delays-chain.toml"}
+    tested = {name for name, _, _ in EXAMPLE_VERDICTS}
     assert names <= tested, f"add {sorted(names - tested)} to test_examples_verdicts"
 
 

@@ -1,0 +1,40 @@
+r"""Convex robust synthesis: the paper's Problem 2, solved when the structure is QI, and
+mapped back to a structured affine output feedback :math:`\mathbf u = \mathbf L \mathbf y
++ \mathbf g`.
+
+* :mod:`~qigraph.synthesis.control`: the data (initial state, constraints, disturbance
+  set, cost), exact;
+* :mod:`~qigraph.synthesis.stacked`: the appendix's stacked matrices;
+* :mod:`~qigraph.synthesis.disturbance`: robust counterparts by support functions and
+  duality;
+* :mod:`~qigraph.synthesis.problem`: Problem 2 in cvxpy, :func:`solve`;
+* :mod:`~qigraph.synthesis.maps`: :math:`\mathbf Q \leftrightarrow \mathbf L`,
+  :math:`\mathbf v \leftrightarrow \mathbf g`;
+* :mod:`~qigraph.synthesis.simulate`: the closed loop and its worst slack.
+
+No module here imports cvxpy (or scipy) at import time: they are imported when a
+program is built.
+"""
+
+from .control import DISTURBANCE_TYPES, Control, Disturbance
+from .maps import g_to_v, l_to_q, q_to_l, v_to_g
+from .problem import (
+    DEFAULT_SOLVER,
+    FEASIBILITY_TOL,
+    RELAXATIONS,
+    SPARSITY_TOL,
+    InfeasibleRow,
+    NotQIError,
+    Program,
+    Synthesis,
+    build,
+    robust_slack,
+    solve,
+)
+from .simulate import SlackReport, closed_loop, worst_slack
+from .stacked import Stacked
+
+__all__ = ["Control", "Disturbance", "DISTURBANCE_TYPES", "Stacked", "solve", "build",
+           "Program", "Synthesis", "NotQIError", "InfeasibleRow", "SlackReport",
+           "closed_loop", "worst_slack", "robust_slack", "q_to_l", "l_to_q", "v_to_g",
+           "g_to_v", "RELAXATIONS", "SPARSITY_TOL", "FEASIBILITY_TOL", "DEFAULT_SOLVER"]

@@ -1,0 +1,199 @@
+r"""Robust counterparts of :math:`\max_{\mathbf w \in \mathcal W^N} a^\top \mathbf w`,
+one row at a time, without enumerating vertices.
+
+The maximum over :math:`\mathbf w = (w_0, \dots, w_{N-1})` with each :math:`w_k \in
+\mathcal W` separates into :math:`\sum_k \sigma_{\mathcal W}(a_k)`, the support function
+of :math:`\mathcal W` at each block :math:`a_k \in \mathbb R^{n_w}` of the row
+(Goulart et al., Section 4.2):
+
+* box :math:`|w[i]| \le \beta_i`: :math:`\sigma(a) = \sum_i \beta_i |a_i|`;
+* ball :math:`\|w\|_2 \le \beta`: :math:`\sigma(a) = \beta \|a\|_2`;
+* polytope :math:`H_w w \le h_w`: :math:`\sigma(a) = \min \{h_w^\top \lambda :
+  H_w^\top \lambda = a,\ \lambda \ge 0\}` (LP duality; exact for a nonempty set).
+
+The program therefore grows like the number of coefficients, polynomially in
+:math:`N`.  The helpers below also evaluate :math:`\sigma` and its maximizer on numbers,
+sample :math:`\mathcal W` and list its vertices; those are for verification only.
+"""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import numpy as np
+
+from ..errors import InvalidInputError
+
+__all__ = ["robust_support", "support_value", "maximizer", "sample", "vertices", "polytope_vertices",
+           "VERTEX_LIMIT"]
+
+VERTEX_LIMIT = 1 << 16
+"""At most this many vertices of :math:`\\mathcal W^N` are enumerated in a check."""
+
+
+def robust_support(disturbance, coefficients, *, rows: int, index: np.ndarray, N: int,
+                   nw: int):
+    r"""The cvxpy expression of :math:`\max_{\mathbf w} a_i^\top \mathbf w` per row.
+
+    Parameters
+    ----------
+    disturbance : qigraph.synthesis.Disturbance
+    coefficients : cvxpy.Expression
+        The coefficients that can be nonzero: element ``t`` is the coefficient of
+        :math:`w_k[e]` in row :math:`i`, where ``index[t]`` is :math:`(iN + k)n_w + e`;
+        the others are zero and add nothing.  For a ball or a polytope, ``index`` holds
+        whole blocks :math:`a_{i,k}` (all :math:`e`, in order).
+    rows, N, nw : int
+
+    Returns
+    -------
+    support : cvxpy.Expression, (rows,)
+    constraints : list
+        Extra constraints (the polytope's multipliers); empty otherwise.
+    """
+    import cvxpy as cp
+    import scipy.sparse as sp
+
+    if index.size == 0:
+        return cp.Constant(np.zeros(rows)), []
+    if disturbance.kind == "box":
+        beta = disturbance.bounds(nw).astype(float)
+        weights = sp.csr_matrix((beta[index % nw], (index // (N * nw), np.arange(index.size))),
+                                shape=(rows, index.size))
+        return weights @ cp.abs(coefficients), []
+    blocks = index.size // nw
+    block_rows = index[::nw] // (N * nw)
+    per_block = sp.csr_matrix((np.ones(blocks), (block_rows, np.arange(blocks))),
+                              shape=(rows, blocks))
+    A = cp.reshape(coefficients, (blocks, nw), order="C")
+    if disturbance.kind == "ball":
+        beta = float(disturbance.bound[0])
+        return beta * (per_block @ cp.norm(A, 2, axis=1)), []
+    Hw, hw = disturbance.Hw.astype(float), disturbance.hw.astype(float)
+    lam = cp.Variable((blocks, Hw.shape[0]), nonneg=True, name="multipliers")
+    return per_block @ (lam @ hw), [lam @ Hw == A]
+
+
+def support_value(disturbance, a: np.ndarray) -> np.ndarray:
+    r""":math:`\sum_k \sigma_{\mathcal W}(a_{i,k})` for ``a`` of shape ``(rows, N, nw)``,
+    in floating point (a polytope's through its exact vertices).
+
+    Examples
+    --------
+    >>> from qigraph.synthesis import Disturbance
+    >>> a = np.array([[[3.0, -4.0], [1.0, 0.0]]])
+    >>> support_value(Disturbance.box(1), a), support_value(Disturbance.ball(1), a)
+    (array([8.]), array([6.]))
+    """
+    if disturbance.kind == "box":
+        beta = disturbance.bounds(a.shape[2]).astype(float)
+        return (np.abs(a) * beta).sum(axis=(1, 2))
+    if disturbance.kind == "ball":
+        return float(disturbance.bound[0]) * np.linalg.norm(a, axis=2).sum(axis=1)
+    V = polytope_vertices(disturbance.Hw, disturbance.hw).astype(float)
+    return (a @ V.T).max(axis=2).sum(axis=1)
+
+
+def maximizer(disturbance, a: np.ndarray) -> np.ndarray:
+    r"""A maximizer :math:`\mathbf w^\star` of :math:`a_i^\top \mathbf w` for each row:
+    shape ``(rows, N, nw)`` like ``a``.
+
+    Box: :math:`\beta \operatorname{sign}(a)`; ball: :math:`\beta a / \|a\|`; polytope:
+    the best of its exact vertices (small sets).
+    """
+    if disturbance.kind == "box":
+        beta = disturbance.bounds(a.shape[2]).astype(float)
+        return np.where(a >= 0, 1.0, -1.0) * beta
+    if disturbance.kind == "ball":
+        norm = np.linalg.norm(a, axis=2, keepdims=True)
+        safe = np.where(norm > 0, norm, 1.0)
+        return float(disturbance.bound[0]) * a / safe
+    V = polytope_vertices(disturbance.Hw, disturbance.hw).astype(float)
+    return V[(a @ V.T).argmax(axis=2)]
+
+
+def sample(disturbance, *, count: int, N: int, nw: int, rng: np.random.Generator
+           ) -> np.ndarray:
+    r"""``count`` disturbance sequences, shape ``(count, N, nw)``, on the boundary where
+    the worst case of an affine function lies: random vertices of the box or of the
+    polytope, uniform points of the sphere for the ball.
+    """
+    if disturbance.kind == "box":
+        beta = disturbance.bounds(nw).astype(float)
+        return rng.choice([-1.0, 1.0], size=(count, N, nw)) * beta
+    if disturbance.kind == "ball":
+        x = rng.standard_normal((count, N, nw))
+        norm = np.linalg.norm(x, axis=2, keepdims=True)
+        return float(disturbance.bound[0]) * x / np.where(norm > 0, norm, 1.0)
+    V = polytope_vertices(disturbance.Hw, disturbance.hw).astype(float)
+    return V[rng.integers(0, len(V), size=(count, N))]
+
+
+def vertices(disturbance, *, N: int, nw: int) -> np.ndarray | None:
+    r"""Every vertex of :math:`\mathcal W^N`, shape ``(count, N, nw)``, or None when
+    there are more than :data:`VERTEX_LIMIT` (or the set is a ball, with no vertices).
+    """
+    if disturbance.kind == "ball":
+        return None
+    if disturbance.kind == "box":
+        V = np.array(list(itertools.product([-1.0, 1.0], repeat=nw))) * \
+            disturbance.bounds(nw).astype(float)
+    else:
+        V = polytope_vertices(disturbance.Hw, disturbance.hw).astype(float)
+    if len(V) ** N > VERTEX_LIMIT:
+        return None
+    return np.array([np.stack(c) for c in itertools.product(V, repeat=N)]).reshape(-1, N, nw)
+
+
+def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
+    r"""The vertices of :math:`\{w : H_w w \le h_w\}`, exactly (Fractions), by solving
+    every square subsystem of active rows.  Small sets only.
+
+    Raises
+    ------
+    InvalidInputError
+        When the set is unbounded (its recession cone is not zero).
+
+    Examples
+    --------
+    >>> H = np.array([[1, 0], [0, 1], [-1, -1]], dtype=object)
+    >>> sorted(map(tuple, polytope_vertices(H, np.array([1, 1, 1], dtype=object)).tolist()))
+    [(Fraction(-2, 1), Fraction(1, 1)), (Fraction(1, 1), Fraction(-2, 1)), (Fraction(1, 1), Fraction(1, 1))]
+    """
+    import sympy
+
+    q, nw = Hw.shape
+    Hs = sympy.Matrix(q, nw, [sympy.Rational(x.numerator, x.denominator) for x in Hw.flat])
+    if not _bounded(Hs):
+        raise InvalidInputError("disturbance", expected="a bounded polytope",
+                                found="an unbounded set {Hw w <= hw}")
+    found = set()
+    for rows in itertools.combinations(range(q), nw):
+        M = Hs.extract(list(rows), list(range(nw)))
+        if M.det() == 0:
+            continue
+        x = M.LUsolve(sympy.Matrix([sympy.Rational(hw[i].numerator, hw[i].denominator)
+                                    for i in rows]))
+        if all((Hs.row(i) * x)[0] <= hw[i] for i in range(q)):
+            found.add(tuple(Fraction(int(v.p), int(v.q)) for v in x))
+    return np.array(sorted(found), dtype=object).reshape(-1, nw)
+
+
+def _bounded(Hs) -> bool:
+    r"""Whether :math:`\{w : H_w w \le h_w\}` (which contains 0) is bounded, exactly:
+    :math:`\max \pm w_i` over :math:`\{H_w w \le 0\}` is finite (zero) for every
+    :math:`i` (sympy's exact simplex)."""
+    from sympy import symbols
+    from sympy.solvers.simplex import UnboundedLPError, lpmax
+
+    q, nw = Hs.shape
+    w = symbols(f"w0:{nw}", real=True)
+    cone = [sum(Hs[r, j] * w[j] for j in range(nw)) <= 0 for r in range(q)]
+    for i in range(nw):
+        for sign in (1, -1):
+            try:
+                lpmax(sign * w[i], cone)
+            except UnboundedLPError:
+                return False
+    return True
