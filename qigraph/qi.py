@@ -22,6 +22,13 @@ it on its own:
 ``corollary``
     the reduced test of the structure's class (:mod:`qigraph.classes`); an error for a
     class without one.
+``sampling``
+    Definition 2 on random exact :math:`\mathbf L, \mathbf L' \in \mathcal S`
+    (:mod:`qigraph.sampling`): a counterexample is certain, its absence is
+    probabilistic with a stated bound.
+``symbolic``
+    the generic verdict for a plant with polynomial entries in parameters, and the
+    polynomial conditions under which it changes (:mod:`qigraph.symbolic`).
 ``auto``
     the corollary when the class has one, else ``product``.
 """
@@ -48,12 +55,14 @@ MAX_VIOLATIONS = 1000
 
 def check(plant: Plant, structure: InformationStructure, *, method: str = "auto",
           arithmetic: str = "exact", rtol: float = NUMERIC_RTOL,
-          max_violations: int | None = MAX_VIOLATIONS) -> QIReport:
+          max_violations: int | None = MAX_VIOLATIONS, rng=None,
+          samples: int | None = None) -> QIReport:
     r"""Decide whether Sparse(S) is QI with respect to :math:`\mathbf{CB}`.
 
     Parameters
     ----------
     plant : Plant
+        Or a :class:`qigraph.SymbolicPlant` with ``method="symbolic"``.
     structure : InformationStructure
         With ``structure.inputs == plant.m`` and ``structure.outputs == plant.p``.
     method : str
@@ -64,6 +73,11 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         Relative tolerance of the ``numeric`` arithmetic, recorded in the report.
     max_violations : int or None
         How many violations to list (they are all counted); None lists all.
+    rng : None, int or numpy.random.Generator
+        ``sampling`` only: the randomness (the seed used is ``report.seed``).
+    samples : int, optional
+        ``sampling`` only: at most this many pairs are drawn
+        (:data:`qigraph.sampling.DEFAULT_SAMPLES` by default).
 
     Returns
     -------
@@ -90,6 +104,14 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     >>> bad = qg.InformationStructure.from_blocks(blocks, horizon=3, inputs=2, outputs=3)
     >>> qg.check(plant, bad).violations[0]
     Violation(k=2, h=2, g=0, j=0, a=0, c=1, d=0, b=2)
+
+    Random :math:`\mathbf L, \mathbf L'` in Sparse(S) find it too, with a witness:
+
+    >>> report = qg.check(plant, bad, method="sampling", rng=0)
+    >>> report.qi, report.samples, report.seed, report.witness.entry
+    (False, 1, 0, (4, 2))
+    >>> qg.check(plant, st, method="sampling", rng=0).miss_probability
+    Fraction(1, 2147483648)
     """
     if method != "auto" and method not in METHODS:
         raise InvalidInputError("method", expected="one of " + ", ".join(["auto", *METHODS]),
@@ -97,11 +119,21 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     if arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
                                 found=repr(arithmetic))
+    if method != "sampling" and (rng is not None or samples is not None):
+        raise InvalidInputError("rng" if rng is not None else "samples",
+                                expected="only with method 'sampling'", found=f"method {method!r}")
+    if method in ("sampling", "symbolic") and arithmetic != "exact":
+        raise InvalidInputError("arithmetic", expected=f"'exact' with method {method!r}",
+                                found=repr(arithmetic))
+    if method == "symbolic":
+        from .symbolic import analyze
+
+        _check_limit(max_violations)
+        return analyze(plant, structure, max_violations=max_violations)
     require_compatible(plant, structure)
-    if max_violations is not None and (isinstance(max_violations, bool) or not isinstance(
-            max_violations, int) or max_violations < 1):
-        raise InvalidInputError("max_violations", expected="an integer >= 1 or None",
-                                found=repr(max_violations))
+    _check_limit(max_violations)
+    if method == "sampling":
+        return _sampling(plant, structure, rng=rng, samples=samples, limit=max_violations)
     if method == "auto":
         method = "corollary" if structure.kind in REDUCED_TESTS else "product"
     spec = METHODS[method]
@@ -112,6 +144,27 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         qi=not violated, method=method, arithmetic=arithmetic, inequalities=count,
         violations=tuple(violations), violated_entries=violated,
         tolerance=float(rtol) if arithmetic == "numeric" else None)
+
+
+def _check_limit(max_violations) -> None:
+    if max_violations is not None and (isinstance(max_violations, bool) or not isinstance(
+            max_violations, int) or max_violations < 1):
+        raise InvalidInputError("max_violations", expected="an integer >= 1 or None",
+                                found=repr(max_violations))
+
+
+def _sampling(plant: Plant, structure: InformationStructure, *, rng, samples: int | None,
+              limit: int | None) -> QIReport:
+    from .sampling import DEFAULT_SAMPLES, miss_probability, sample
+
+    out = sample(plant, structure, rng=rng, limit=limit,
+                 samples=DEFAULT_SAMPLES if samples is None else samples)
+    found = out.witness is not None
+    return QIReport(
+        qi=not found, method="sampling", arithmetic="exact", inequalities=out.samples,
+        violations=out.violations, violated_entries=out.violated_entries,
+        seed=out.seed, samples=out.samples, witness=out.witness,
+        miss_probability=None if found else miss_probability(out.samples))
 
 
 # -- the methods -------------------------------------------------------------------------
@@ -246,7 +299,7 @@ def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
 
 @dataclass(frozen=True)
 class _Method:
-    run: Callable
+    run: Callable | None  # None: check() runs the method itself
     patterns: Callable[[int, int], int]  # (horizon N, states n) -> patterns Delta_g needed
 
 
@@ -256,8 +309,11 @@ METHODS: dict[str, _Method] = {
     "elementwise": _Method(_elementwise, lambda N, n: N),
     "graph": _Method(_graph, lambda N, n: max(N - 1, 0)),
     "corollary": _Method(_corollary, lambda N, n: max(min(n, N - 1), 0)),
+    "sampling": _Method(None, lambda N, n: 0),
+    "symbolic": _Method(None, lambda N, n: max(N - 1, 0)),
 }
-"""The exact methods of :func:`check`, by name."""
+"""The methods of :func:`check`, by name (``sampling`` and ``symbolic`` are run by
+:mod:`qigraph.sampling` and :mod:`qigraph.symbolic`)."""
 
 
 # -- Theorem 1 spelled out -----------------------------------------------------------------

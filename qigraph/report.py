@@ -3,6 +3,9 @@ r"""Results of a QI check: :class:`Violation` and :class:`QIReport`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
+
+from .rational import format_rational
 
 __all__ = ["Violation", "QIReport", "inequality_text"]
 
@@ -91,7 +94,8 @@ class QIReport:
         inequalities of Theorem 1 (``theorem``), block inequalities
         :math:`\\Phi_{k,j} \\le S_{k,j}` (``product``), scalar conditions
         (``elementwise``), information-plant-information paths (``graph``), reduced
-        inequalities (``corollary``).
+        inequalities (``corollary``), sampled pairs (``sampling``), block inequalities
+        of Theorem 1 on the generic patterns (``symbolic``).
     violations : tuple of Violation
         One violation per violated entry :math:`(k, j, a, b)`, sorted by entry, at most
         ``max_violations`` of them.  Empty iff ``qi``.
@@ -99,6 +103,19 @@ class QIReport:
         How many entries are violated in all (may exceed ``len(violations)``).
     tolerance : float or None
         The relative tolerance of the ``numeric`` arithmetic, else None.
+    seed : int or None
+        ``sampling``: the seed that replays the run (``check(..., rng=seed)``).
+    samples : int or None
+        ``sampling``: how many pairs :math:`\\mathbf L, \\mathbf L'` were drawn.
+    miss_probability : Fraction or None
+        ``sampling`` without a counterexample: an upper bound on the probability of
+        that outcome were Sparse(S) not QI, :math:`(2/R)^{samples}`
+        (:func:`qigraph.sampling.miss_probability`); ``qi`` is then a probabilistic
+        verdict.  None after a counterexample, which is certain.
+    witness : qigraph.sampling.Witness or None
+        ``sampling``: the counterexample :math:`\\mathbf L, \\mathbf L'`.
+    conditions : tuple of qigraph.symbolic.Condition or None
+        ``symbolic``: for each irreducible factor of a Markov entry, what vanishing does.
     """
 
     qi: bool
@@ -108,6 +125,11 @@ class QIReport:
     violations: tuple[Violation, ...] = ()
     violated_entries: int = 0
     tolerance: float | None = None
+    seed: int | None = None
+    samples: int | None = None
+    miss_probability: Fraction | None = None
+    witness: object | None = None
+    conditions: tuple | None = None
 
     def to_dict(self) -> dict:
         """The JSON object of DESIGN.md (without the ``file`` key)."""
@@ -117,4 +139,12 @@ class QIReport:
                "violated_entries": self.violated_entries}
         if self.tolerance is not None:
             out["tolerance"] = self.tolerance
+        if self.seed is not None:
+            out["seed"], out["samples"] = self.seed, self.samples
+        if self.miss_probability is not None:
+            out["miss_probability"] = format_rational(self.miss_probability)
+        if self.witness is not None:
+            out["witness"] = self.witness.to_dict()
+        if self.conditions is not None:
+            out["conditions"] = [c.to_dict() for c in self.conditions]
         return out

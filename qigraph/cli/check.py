@@ -34,7 +34,22 @@ def add_parser(sub) -> None:
     check.add_argument("--format", default="text", choices=["text", "json"])
     check.add_argument("--max-violations", type=positive, default=MAX_VIOLATIONS, metavar="N",
                        help=f"violations to list per file, all counted (default {MAX_VIOLATIONS})")
+    check.add_argument("--seed", type=_seed, default=None, metavar="N",
+                       help="sampling: the seed (default: fresh; the report gives the one used)")
+    check.add_argument("--samples", type=positive, default=None, metavar="N",
+                       help="sampling: pairs L, L' to draw at most (default 1)")
     check.set_defaults(run=_check)
+
+
+def _seed(text: str) -> int:
+    """``argparse`` type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {text!r}")
+    return value
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -42,11 +57,20 @@ def _check(args: argparse.Namespace) -> int:
     from ..qi import check
 
     status = EXIT_OK
+    options = {}
+    if args.method == "sampling":
+        options = {"rng": args.seed, "samples": args.samples}
+    elif args.seed is not None or args.samples is not None:
+        return report_error(InvalidInputError(
+            "--seed" if args.seed is not None else "--samples",
+            expected="only with --method sampling", found=f"--method {args.method}"),
+            path=args.files[0])
     for path in args.files:
         try:
             problem = load(path)
             report = check(problem.plant, problem.structure, method=args.method,
-                           arithmetic=args.arithmetic, max_violations=args.max_violations)
+                           arithmetic=args.arithmetic, max_violations=args.max_violations,
+                           **options)
         except InvalidInputError as exc:
             status = report_error(exc, path=path)
             continue
@@ -69,16 +93,34 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
     else:
         meaning = ("convex design is possible (Problem 2 is convex)" if report.qi
                    else "Problem 2 is not convex")
+    if report.method == "sampling":
+        meaning = (f"no counterexample in {plural(report.samples, 'sample', 'samples')}; "
+                   f"were it not QI, that would have probability <= "
+                   f"{report.miss_probability} (Schwartz-Zippel)" if report.qi
+                   else "a sampled L, L' in Sparse(S) has L CB L' outside it: "
+                        "Problem 2 is not convex")
+        verdict = "QI (probably)" if report.qi else verdict
     lines = [f"{path}: {verdict} with respect to CB: {meaning}"]
+    if report.seed is not None:
+        lines.append(f"  seed {report.seed} (--seed {report.seed} replays it)")
     tol = f", rtol {report.tolerance:g}" if report.tolerance is not None else ""
     lines.append(f"  method {report.method}, {report.arithmetic} arithmetic{tol}, "
                  f"{plural(report.inequalities, *_UNITS[report.method])} examined")
-    listed = theorem_inequalities(problem.plant, problem.structure, arithmetic=arithmetic,
-                                  rtol=report.tolerance or 0.0) \
-        if _theorem_count(problem.structure.horizon) <= LIST_INEQUALITIES else []
+    listed = []  # sampling reports only what its sample showed
+    if _theorem_count(problem.structure.horizon) <= LIST_INEQUALITIES and \
+            report.method != "sampling":
+        listed = theorem_inequalities(problem.plant, problem.structure, arithmetic=arithmetic,
+                                      rtol=report.tolerance or 0.0)
     if listed:
         lines.append(f"  Theorem 1's {plural(len(listed), 'inequality', 'inequalities')}:")
         lines += [f"    {q}   {'holds' if q.holds else 'VIOLATED'}" for q in listed]
+    if report.witness is not None:
+        w = report.witness
+        lines.append(f"  witness: L with {plural(len(w.L), 'entry', 'entries')}, L' with "
+                     f"{plural(len(w.Lprime), 'entry', 'entries')}; (L CB L')[{w.entry[0]}, "
+                     f"{w.entry[1]}] = {w.value} where S is 0 (--format json lists them)")
+    for condition in report.conditions or ():
+        lines.append(f"  if {condition.describe()}")
     if not report.qi:
         shown = report.violations[:LIST_VIOLATIONS]
         lines.append(f"  {plural(report.violated_entries, 'violated entry', 'violated entries')}"
@@ -103,5 +145,8 @@ _UNITS = {
     "graph": ("information-plant-information path", "information-plant-information paths"),
     "corollary": ("inequality of the class's reduced test",
                   "inequalities of the class's reduced test"),
+    "sampling": ("sampled pair L, L'", "sampled pairs L, L'"),
+    "symbolic": ("block inequality of Theorem 1 on the generic patterns",
+                 "block inequalities of Theorem 1 on the generic patterns"),
 }
 """What ``QIReport.inequalities`` counts, by method (singular, plural)."""

@@ -1,0 +1,92 @@
+"""Corollaries 1 and 2 against Theorem 1, through the harness of qigraph.testing.
+
+Each reduced test is written out here with numpy integer products on the exact patterns
+of tests.definition (Fractions), independently of qigraph.classes, and also taken as
+qigraph implements it (``method="corollary"``); the harness looks for the smallest
+plant and parameters where it disagrees with Theorem 1 and must find none.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import strategies as st
+
+import qigraph as qg
+from qigraph import strategies
+from qigraph.testing import find_disagreement
+
+from . import definition
+from .strategies import examples
+
+
+def _leq_product(*factors, bound) -> bool:
+    out = np.asarray(factors[0], dtype=np.int64)
+    for X in factors[1:]:
+        out = ((out @ np.asarray(X, dtype=np.int64)) > 0).astype(np.int64)
+    return not (out.astype(bool) & ~np.asarray(bound, dtype=bool)).any()
+
+
+def corollary_1(plant, params) -> bool:
+    """Corollary 1 with the horizon: S Delta_g S <= S for g in [0, min(n, N-1) - 1]."""
+    S, N = params["S"], params["horizon"]
+    deltas = definition.markov_patterns(plant, max(N - 1, 0))
+    return all(_leq_product(S, deltas[g], S, bound=S) for g in range(min(plant.n, N - 1)))
+
+
+def corollary_2(plant, params) -> bool:
+    """Corollary 2 (eq. (17)) as printed: S Delta_g Z^r S <= Z^{g+r+1} S for g in
+    [0, n-1], r in [0, D(Z)], g + r <= N - 2, with Z >= I and D(Z) the least r with
+    Z^r = Z^{r+1}."""
+    S, N = params["S"], params["horizon"]
+    m = S.shape[0]
+    Z = np.asarray(params["Z"], dtype=bool) | np.eye(m, dtype=bool)
+    powers = [np.eye(m, dtype=bool)]
+    while len(powers) < 2 or not np.array_equal(powers[-1], powers[-2]):
+        powers.append((powers[-1].astype(np.int64) @ Z.astype(np.int64)) > 0)
+    D = len(powers) - 2
+
+    def power(r):
+        return powers[min(r, D)]
+
+    def ZS(r):
+        return (power(r).astype(np.int64) @ S.astype(np.int64)) > 0
+
+    deltas = definition.markov_patterns(plant, max(N - 1, 0))
+    return all(_leq_product(S, deltas[g], ZS(r), bound=ZS(g + r + 1))
+               for g in range(plant.n) for r in range(D + 1) if g + r <= N - 2)
+
+
+def sensing_params(plant):
+    return st.fixed_dictionaries({"S": strategies.binary_matrices(plant.m, plant.p),
+                                  "horizon": st.integers(1, plant.n + 2)})
+
+
+def communication_params(plant):
+    return st.fixed_dictionaries({"S": strategies.binary_matrices(plant.m, plant.p),
+                                  "Z": strategies.binary_matrices(plant.m, plant.m),
+                                  "horizon": st.integers(1, plant.n + 3)})
+
+
+def build_sensing(p):
+    return qg.sensing(p["S"], horizon=p["horizon"])
+
+
+def build_communication(p):
+    return qg.sensing_communication(p["S"], p["Z"], horizon=p["horizon"])
+
+
+def test_corollary_1_with_the_horizon_agrees_with_theorem_1():
+    for conjecture in (corollary_1,
+                       lambda plant, p: qg.check(plant, build_sensing(p), method="corollary").qi):
+        assert find_disagreement(build_sensing, conjecture, plants=strategies.plants(),
+                                 params=sensing_params, max_examples=examples(300),
+                                 rng=0) is None
+
+
+def test_corollary_2_agrees_with_theorem_1():
+    """Corollary 2 as printed already bounds g + r by N - 2: no correction needed."""
+    for conjecture in (corollary_2, lambda plant, p: qg.check(
+            plant, build_communication(p), method="corollary").qi):
+        assert find_disagreement(build_communication, conjecture, plants=strategies.plants(),
+                                 params=communication_params, max_examples=examples(300),
+                                 rng=0) is None
