@@ -12,6 +12,7 @@ Examples
 (False, 'corollary')
 """
 
+from .certificates import certify
 from .classes import (
     communication_diameter,
     delays,
@@ -22,10 +23,14 @@ from .classes import (
 )
 from .errors import InvalidInputError, QIGraphError
 from .io import Problem, dump, load, loads
+from .nearest import closure, maximal_subset, maximum_subset
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
 from .qi import METHODS, Inequality, check, theorem_inequalities
 from .report import QIReport, Violation
 from .structure import InformationStructure
+from .symbolic import SymbolicPlant
+from .synthesis import Control, Disturbance, NotQIError, Synthesis, solve
+from .verifier import VerifyResult, verify
 
 __version__ = "0.1.0"
 
@@ -35,21 +40,33 @@ __all__ = [
     "NUMERIC_RTOL",
     "Inequality",
     "InformationStructure",
+    "Control",
+    "Disturbance",
     "InvalidInputError",
+    "NotQIError",
     "Plant",
     "Problem",
     "QIGraphError",
     "QIReport",
+    "SymbolicPlant",
+    "Synthesis",
     "Violation",
+    "VerifyResult",
+    "certify",
     "check",
+    "closure",
     "communication_diameter",
     "delays",
     "dump",
     "events",
     "load",
     "loads",
+    "maximal_subset",
+    "maximum_subset",
     "sensing",
     "sensing_communication",
+    "solve",
     "theorem_inequalities",
     "time_varying_delays",
+    "verify",
 ]

@@ -9,7 +9,11 @@ import pytest
 import qigraph
 
 MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rational", "report",
-           "structure", "cli", "cli.check"]
+           "structure", "cli", "cli.check", "synthesis", "synthesis.control",
+           "synthesis.stacked", "synthesis.disturbance", "synthesis.problem", "synthesis.maps",
+           "synthesis.simulate", "synthesis.plot", "cli.solve",
+           "certificates", "verifier", "nearest", "explain", "cli.certify", "cli.verify",
+           "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic"]
 
 
 @pytest.mark.parametrize("name", MODULES)
