@@ -8,7 +8,9 @@ line and exit code 2.
 
 from __future__ import annotations
 
-__all__ = ["QIGraphError", "InvalidInputError"]
+from collections.abc import Mapping
+
+__all__ = ["QIGraphError", "InvalidInputError", "require_keys", "require_table"]
 
 
 class QIGraphError(Exception):
@@ -59,3 +61,40 @@ class InvalidInputError(QIGraphError, ValueError):
         return InvalidInputError(
             key, expected=self.expected, found=self.found, source=source or self.source
         )
+
+
+def require_table(value, key: str) -> dict:
+    """``value`` if it is a table (a dict) of a problem file's tree, else an error at ``key``.
+
+    Examples
+    --------
+    >>> require_table([1, 2], "plant")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: plant: expected a table, found list
+    """
+    if not isinstance(value, dict):
+        raise InvalidInputError(key, expected="a table", found=type(value).__name__)
+    return value
+
+
+def require_keys(tree: Mapping, where: str, *, required: tuple, optional: tuple) -> None:
+    """Check that the table ``tree`` at ``where`` has every ``required`` key and no key
+    outside ``required`` and ``optional``.
+
+    Examples
+    --------
+    >>> require_keys({"A": 1, "E": 2}, "plant", required=("A", "B"), optional=("C",))
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: plant.E: expected one of the keys A, B, C, found unknown key 'E'
+    """
+    prefix = f"{where}." if where else ""
+    for key in tree:
+        if key not in required and key not in optional:
+            raise InvalidInputError(f"{prefix}{key}",
+                                    expected="one of the keys " + ", ".join((*required, *optional)),
+                                    found=f"unknown key {key!r}")
+    for key in required:
+        if key not in tree:
+            raise InvalidInputError(f"{prefix}{key}", expected="a value", found="nothing (missing)")

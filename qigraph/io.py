@@ -11,14 +11,13 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-from collections.abc import Mapping
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
 from . import classes
-from .errors import InvalidInputError
+from .errors import InvalidInputError, require_keys, require_table
 from .plant import Plant, require_compatible
 from .rational import format_rational
 from .structure import InformationStructure
@@ -171,21 +170,21 @@ def _parse(text: str, *, format: str) -> dict:
 
 
 def _problem(tree: dict) -> Problem:
-    _keys(tree, "", required=("plant", "structure"), optional=("control",))
-    plant_tree = _table(tree["plant"], "plant")
-    _keys(plant_tree, "plant", required=("A", "B"), optional=("C", "D", "H"))
+    require_keys(tree, "", required=("plant", "structure"), optional=("control",))
+    plant_tree = require_table(tree["plant"], "plant")
+    require_keys(plant_tree, "plant", required=("A", "B"), optional=("C", "D", "H"))
     try:
         plant = Plant(plant_tree["A"], plant_tree["B"], plant_tree.get("C"),
                       D=plant_tree.get("D"), H=plant_tree.get("H"))
     except InvalidInputError as exc:
         raise exc.within(prefix="plant") from None
-    structure = _structure(_table(tree["structure"], "structure"), plant)
+    structure = _structure(require_table(tree["structure"], "structure"), plant)
     control = None
     if "control" in tree:
         from .synthesis.control import Control
 
         try:
-            control = Control.from_dict(_table(tree["control"], "control"), plant=plant)
+            control = Control.from_dict(require_table(tree["control"], "control"), plant=plant)
         except InvalidInputError as exc:
             raise exc.within(prefix="control") from None
     return Problem(plant, structure, control=control)
@@ -198,9 +197,9 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
                                 found=_show(kind) if kind is not None else "no type")
     fields = STRUCTURE_TYPES[kind]
     if kind == "events":
-        _keys(tree, "structure", required=("type", "horizon"), optional=fields)
+        require_keys(tree, "structure", required=("type", "horizon"), optional=fields)
     else:
-        _keys(tree, "structure", required=("type", "horizon", *fields), optional=())
+        require_keys(tree, "structure", required=("type", "horizon", *fields), optional=())
     N = tree["horizon"]
     if isinstance(N, bool) or not isinstance(N, int) or N < 1:
         raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=_show(N))
@@ -247,8 +246,8 @@ def _blocks(items, *, m: int, p: int, N: int) -> dict:
     out = {}
     for i, item in enumerate(items):
         key = f"blocks[{i}]"
-        item = _table(item, key)
-        _keys(item, key, required=("k", "j", "S"), optional=())
+        item = require_table(item, key)
+        require_keys(item, key, required=("k", "j", "S"), optional=())
         k, j = item["k"], item["j"]
         for name, value in (("k", k), ("j", j)):
             if isinstance(value, bool) or not isinstance(value, int):
@@ -299,22 +298,8 @@ def _check_delay_shape(value, key: str, *, m: int, p: int) -> None:
                 found=f"{len(value)} rows of lengths {[len(r) for r in value]}")
 
 
-def _table(value, key: str) -> dict:
-    if not isinstance(value, dict):
-        raise InvalidInputError(key, expected="a table", found=type(value).__name__)
-    return value
 
 
-def _keys(tree: Mapping, where: str, *, required: tuple, optional: tuple) -> None:
-    prefix = f"{where}." if where else ""
-    for key in tree:
-        if key not in required and key not in optional:
-            raise InvalidInputError(f"{prefix}{key}",
-                                    expected="one of the keys " + ", ".join((*required, *optional)),
-                                    found=f"unknown key {key!r}")
-    for key in required:
-        if key not in tree:
-            raise InvalidInputError(f"{prefix}{key}", expected="a value", found="nothing (missing)")
 
 
 def _show(x) -> str:
@@ -361,11 +346,11 @@ def _toml(tree: dict) -> str:
     """A TOML document for the problem tree (tables of scalars, matrices, arrays of tables)."""
     lines: list[str] = []
     for name, table in tree.items():
-        _toml_table(name, table, lines)
+        _tomlrequire_table(name, table, lines)
     return "\n".join(lines)
 
 
-def _toml_table(name: str, table: dict, lines: list[str]) -> None:
+def _tomlrequire_table(name: str, table: dict, lines: list[str]) -> None:
     plain = {k: v for k, v in table.items() if not _is_table_array(v) and not isinstance(v, dict)}
     lines.append(f"[{name}]")
     lines += [f"{k} = {_toml_value(v)}" for k, v in plain.items()]
@@ -377,7 +362,7 @@ def _toml_table(name: str, table: dict, lines: list[str]) -> None:
     lines.append("")
     for k, v in table.items():
         if isinstance(v, dict):
-            _toml_table(f"{name}.{k}", v, lines)
+            _tomlrequire_table(f"{name}.{k}", v, lines)
 
 
 def _is_table_array(value) -> bool:

@@ -22,7 +22,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, require_keys, require_table
 from ..rational import as_fraction, format_rational
 
 __all__ = ["Control", "Disturbance", "DISTURBANCE_TYPES", "is_psd"]
@@ -315,10 +315,10 @@ class Control:
         Keys of errors are relative to ``control``.
         """
         n, m, nw = plant.n, plant.m, plant.nw
-        _keys(tree, "", required=("x0", "constraints", "disturbance"), optional=("cost",))
+        require_keys(tree, "", required=("x0", "constraints", "disturbance"), optional=("cost",))
         x0 = _vector(tree["x0"], "x0", length=n, what=f" (n = {n} states of the plant)")
-        cons = _table(tree["constraints"], "constraints")
-        _keys(cons, "constraints", required=("U", "V", "b"), optional=("R", "z"))
+        cons = require_table(tree["constraints"], "constraints")
+        require_keys(cons, "constraints", required=("U", "V", "b"), optional=("R", "z"))
         U = _matrix(cons["U"], "constraints.U", rows=None, cols=n,
                     what=f" (s x n, n = {n} states)")
         s = U.shape[0]
@@ -335,9 +335,9 @@ class Control:
                         what=f" (r x n, n = {n} states)")
             z = _vector(cons["z"], "constraints.z", length=R.shape[0],
                         what=f" (r = {R.shape[0]} rows of R)")
-        disturbance = _disturbance(_table(tree["disturbance"], "disturbance"), nw=nw)
-        cost = _table(tree.get("cost", {}), "cost")
-        _keys(cost, "cost", required=(), optional=("state", "input", "terminal"))
+        disturbance = _disturbance(require_table(tree["disturbance"], "disturbance"), nw=nw)
+        cost = require_table(tree.get("cost", {}), "cost")
+        require_keys(cost, "cost", required=(), optional=("state", "input", "terminal"))
         costs = {}
         for key, size in (("state", n), ("input", m), ("terminal", n)):
             if key in cost:
@@ -386,12 +386,12 @@ def _disturbance(tree: dict, *, nw: int) -> Disturbance:
                                 found=repr(kind) if kind is not None else "no type")
     try:
         if kind == "polytope":
-            _keys(tree, "", required=("type", "Hw", "hw"), optional=())
+            require_keys(tree, "", required=("type", "Hw", "hw"), optional=())
             Hw = _matrix(tree["Hw"], "Hw", rows=None, cols=nw,
                          what=f" (q x n_w, n_w = {nw} disturbances of the plant)")
             out = Disturbance.polytope(Hw, tree["hw"])
         else:
-            _keys(tree, "", required=("type", "bound"), optional=())
+            require_keys(tree, "", required=("type", "bound"), optional=())
             bound = tree["bound"]
             if kind == "box" and isinstance(bound, list):
                 _vector(bound, "bound", length=nw, what=f" (n_w = {nw} disturbances)")
@@ -402,19 +402,5 @@ def _disturbance(tree: dict, *, nw: int) -> Disturbance:
     return out
 
 
-def _table(value, key: str) -> dict:
-    if not isinstance(value, dict):
-        raise InvalidInputError(key, expected="a table", found=type(value).__name__)
-    return value
 
 
-def _keys(tree, where: str, *, required: tuple, optional: tuple) -> None:
-    prefix = f"{where}." if where else ""
-    for key in tree:
-        if key not in required and key not in optional:
-            raise InvalidInputError(f"{prefix}{key}",
-                                    expected="one of the keys " + ", ".join((*required, *optional)),
-                                    found=f"unknown key {key!r}")
-    for key in required:
-        if key not in tree:
-            raise InvalidInputError(f"{prefix}{key}", expected="a value", found="nothing (missing)")
