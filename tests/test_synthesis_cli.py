@@ -8,6 +8,7 @@ import json
 from fractions import Fraction
 from pathlib import Path
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
@@ -138,6 +139,35 @@ def test_unknown_solver_exits_2(capsys):
     assert code == 2 and "solver: expected one of the installed cvxpy solvers" in err
 
 
+def test_negative_seed_exits_2_without_a_traceback(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", CHAIN, "--seed", "-1"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.splitlines()[-1] == ("qigraph solve: error: argument --seed: expected an "
+                                    "integer >= 0, found '-1'")
+
+
+def test_a_solver_that_cannot_take_the_program_says_why(capsys):
+    if "SCIPY" not in cp.installed_solvers():
+        pytest.skip("SciPy's LP solvers are not available to cvxpy")
+    code, out, err = run(capsys, "solve", CHAIN, "--solver", "SCIPY", "--samples", "10")
+    assert code == 1 and err == ""
+    assert out.splitlines() == [f"{CHAIN}: solver_error (solver SCIPY): no controller",
+                                "  the solver says: The solver SCIPY cannot solve this problem."]
+
+
+def test_solver_banners_do_not_reach_standard_output(capfd):
+    """HiGHS prints a banner from C++ on file descriptor 1: the JSON must stay parseable."""
+    if "HIGHS" not in cp.installed_solvers():
+        pytest.skip("HiGHS is not installed")
+    code = main(["solve", CHAIN, "--solver", "HIGHS", "--format", "json", "--samples", "10"])
+    out, err = capfd.readouterr()
+    assert code == 0
+    assert json.loads(out)["status"] == "optimal"
+    assert "HiGHS" in err
+
+
 GOOD = (ROOT / CHAIN).read_text()
 
 
@@ -154,6 +184,17 @@ BAD_CONTROL = [
      "control.x0[1]: expected a number or an exact rational string such as \"1/3\", found 'a'"),
     (_replace("x0 = [1, -0.5, 0.5]", "x0 = [1, nan, 0.5]"),
      "control.x0[1]: expected a finite number, found nan"),
+    # exact rationals, but beyond the solver's floating point
+    (_replace("x0 = [1, -0.5, 0.5]", "x0 = [1, -0.5, 1e400]"),
+     "control.x0[2]: expected a number within floating-point range (|x| <= 1.8e308) for the "
+     "solver, found about 1.000e+400"),
+    (_replace("b = [2, 2, 2, 2, 2, 2, 0.5,", "b = [2, 2, 2, 2, 2, -1e999, 0.5,"),
+     "control.constraints.b[5]: expected a number within floating-point range (|x| <= "
+     "1.8e308) for the solver, found about -1.000e+999"),
+    (_replace("A = [[1, 0, 0], [0.5, 1, 0], [0, 0.5, 1]]", "A = [[1e200, 0, 0], [0.5, 1, 0], "
+              "[0, 0.5, 1]]"),
+     "plant: expected stacked matrices within floating-point range (|x| <= 1.8e308) for the "
+     "solver, found an entry of F (powers of A up to A^4) beyond it"),
     (_replace("U = [[1, 0, 0], [-1, 0, 0],", "U = [[1, 0], [-1, 0, 0],"),
      "control.constraints.U: expected a ? x 3 matrix (s x n, n = 3 states), found rows of "
      "lengths [2, 3]"),
@@ -191,7 +232,7 @@ BAD_CONTROL = [
      "indefinite matrix"),
     (_replace("input = [[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]", "input = [[1, 1, 0], [0, 1, 0],"
               " [0, 0, 1]]"),
-     "control.cost.input: expected a symmetric matrix, found M != M^T"),
+     "control.cost.input: expected a symmetric matrix, found [0][1] = 1 but [1][0] = 0"),
     (_replace("terminal = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]", "terminal = [[1, 0], [0, 1]]"),
      "control.cost.terminal: expected a 3 x 3 matrix (n x n, n = 3), found 2 x 2"),
     (_replace("[control]\nx0", "[control]\nu0 = 1\nx0"),

@@ -101,3 +101,15 @@ def test_polytope_vertices_are_exact_and_boundedness_is_checked():
     half = Disturbance.polytope([[1, 0], [0, 1]], [1, 1])
     with pytest.raises(qg.InvalidInputError, match="expected a bounded polytope"):
         polytope_vertices(half.Hw, half.hw)
+
+
+def test_cross_polytope_has_the_unit_vectors_as_vertices():
+    """|w_0| + ... + |w_3| <= 1/2 as 16 rows s.w <= 1/2 (s in {-1, 1}^4): degenerate
+    (each vertex lies on 8 facets), its vertices are +-e_i / 2 exactly."""
+    signs = [list(s) for s in itertools.product([-1, 1], repeat=4)]
+    cross = Disturbance.polytope(signs, ["1/2"] * 16)
+    V = polytope_vertices(cross.Hw, cross.hw)
+    expected = {tuple(Fraction(sign, 2) if j == i else Fraction(0) for j in range(4))
+                for i in range(4) for sign in (-1, 1)}
+    assert set(map(tuple, V.tolist())) == expected and len(V) == 8
+    assert not V.flags.writeable  # shared by the callers of the cache

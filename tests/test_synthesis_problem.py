@@ -12,7 +12,7 @@ from pathlib import Path
 import cvxpy as cp
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
@@ -25,7 +25,7 @@ from qigraph.synthesis import (
     robust_slack,
     solve,
 )
-from qigraph.synthesis.disturbance import maximizer
+from qigraph.synthesis.disturbance import maximizer, polytope_vertices
 
 from .strategies import cases, examples, plants
 
@@ -48,15 +48,22 @@ def box_control(plant, *, x0, xmax, umax, zmax, bound) -> Control:
 
 def vertex_reference(plant, structure, control):
     """Problem 2 without duality: Q a full matrix with Q = 0 outside S, and
-    F (Q P w + v) + G w <= c written out at every vertex w of W^N."""
+    F (Q P w + v) + G w <= c written out at every vertex w of W^N (a box's, or a
+    polytope's from its exact vertices)."""
     N, m, nw = structure.horizon, plant.m, plant.nw
     S_ = Stacked(plant, control, horizon=N)
     F, G, P, c = (S_.numeric(k) for k in ("F", "G", "P", "c"))
     Q = cp.Variable(structure.stacked().shape)
     v = cp.Variable(m * (N + 1))
-    beta = control.disturbance.bounds(nw).astype(float)
-    W = np.array([np.concatenate([np.array(signs) * np.tile(beta, N), np.zeros(nw)])
-                  for signs in itertools.product([-1.0, 1.0], repeat=N * nw)]).T
+    if control.disturbance.kind == "box":
+        beta = control.disturbance.bounds(nw).astype(float)
+        W = np.array([np.concatenate([np.array(signs) * np.tile(beta, N), np.zeros(nw)])
+                      for signs in itertools.product([-1.0, 1.0], repeat=N * nw)]).T
+    else:  # a polytope: every sequence of its exact vertices
+        d = control.disturbance
+        V = polytope_vertices(d.Hw, d.hw).astype(float)
+        W = np.array([np.concatenate([*seq, np.zeros(nw)])
+                      for seq in itertools.product(V, repeat=N)]).T
     cons = [cp.multiply(~structure.stacked(), Q) == 0, v[m * N:] == 0,
             F @ (Q @ (P @ W)) + (F @ v)[:, None] + G @ W <= c[:, None]]
     x = S_.numeric("A") @ control.x0.astype(float) + S_.numeric("B") @ v
@@ -71,11 +78,31 @@ def vertex_reference(plant, structure, control):
     return prob.status, prob.value
 
 
-def check_controller(result, structure):
+def design_cost(problem, result) -> float:
+    """DESIGN.md's J = sum_{k<N} x_k' state x_k + u_k' input u_k + x_N' terminal x_N, no 1/2,
+    on the disturbance-free closed loop u_k = sum_j L_{k,j} y_j + g_k simulated here step
+    by step with the returned (L, g): no stacked matrix, no Q, no v."""
+    plant, c = problem.plant, problem.control
+    A, B, C = (M.astype(float) for M in (plant.A, plant.B, plant.C))
+    Qx, Qu, QN = (M.astype(float) for M in (c.state_cost, c.input_cost, c.terminal_cost))
+    N, m, p = result.structure.horizon, plant.m, plant.p
+    x, ys, cost = c.x0.astype(float), [], 0.0
+    for k in range(N):
+        ys.append(C @ x)
+        u = sum(result.L[k * m:(k + 1) * m, j * p:(j + 1) * p] @ ys[j] for j in range(k + 1))
+        u = u + result.g[k * m:(k + 1) * m]
+        cost += x @ Qx @ x + u @ Qu @ u
+        x = A @ x + B @ u
+    return cost + x @ QN @ x
+
+
+def check_controller(result, structure, problem=None):
     assert result.sparsity_ok and result.sparsity_residual <= 1e-6
     assert not result.L[~structure.stacked()].any()  # exactly zero outside S
     assert result.slack.worst >= -TOL
     assert result.margin >= -TOL
+    if problem is not None:  # the reported cost is J of the returned controller
+        assert result.cost == pytest.approx(design_cost(problem, result), rel=1e-7, abs=1e-9)
 
 
 @st.composite
@@ -83,11 +110,20 @@ def box_problems(draw):
     small = st.one_of(plants(n=1), plants(n=2))
     case = draw(cases(modes=("closed",), horizons=(1, 2, 3), plant_strategy=small))
     plant = case.plant
+    if draw(st.booleans()):  # D and H do not change CB, so the structure stays QI
+        nw = draw(st.integers(1, 2))
+        entries = st.sampled_from([0, 1, -1, Fraction(1, 2)])
+        D = draw(st.lists(st.lists(entries, min_size=nw, max_size=nw), min_size=plant.n,
+                          max_size=plant.n))
+        H = draw(st.lists(st.lists(entries, min_size=nw, max_size=nw), min_size=plant.p,
+                          max_size=plant.p))
+        plant = qg.Plant(plant.A, plant.B, plant.C, D=D, H=H)
     x0 = draw(st.lists(st.sampled_from([0, 1, -1, Fraction(1, 2)]), min_size=plant.n,
                        max_size=plant.n))
+    # zmax = 1/20 is often infeasible: w_{N-1} reaches x_N after the last input
     control = box_control(plant, x0=x0, xmax=draw(st.sampled_from([5, 10])),
                           umax=draw(st.sampled_from([1, 3])),
-                          zmax=draw(st.sampled_from([1, 3, 10])),
+                          zmax=draw(st.sampled_from([Fraction(1, 20), 1, 3, 10])),
                           bound=draw(st.sampled_from([Fraction(1, 10), Fraction(1, 2)])))
     return qg.Problem(plant, case.structure, control=control)
 
@@ -98,10 +134,12 @@ def box_problems(draw):
 def test_optimum_matches_vertex_enumeration_on_small_box_problems(problem):
     result = solve(problem, samples=50, rng=0)
     status, value = vertex_reference(problem.plant, problem.structure, problem.control)
+    event(f"reference {status}")
+    event(f"H != 0: {problem.plant.H.any()}")
     assert (status == "optimal") == result.solved, (status, result.status)
     if result.solved:
         assert abs(result.cost - value) <= TOL * max(1.0, abs(value))
-        check_controller(result, problem.structure)
+        check_controller(result, problem.structure, problem)
         # W^N's vertices were all simulated, and the worst case of a box is a vertex:
         # the closed loop's worst slack is the programmed one.
         assert result.slack.vertices == 2 ** (problem.plant.nw * problem.structure.horizon)
@@ -118,17 +156,18 @@ def test_chain_example_matches_vertex_enumeration():
     status, value = vertex_reference(problem.plant, problem.structure, problem.control)
     assert status == result.status == "optimal"
     assert abs(result.cost - value) <= TOL * value
-    check_controller(result, problem.structure)
+    check_controller(result, problem.structure, problem)
     assert result.slack.seed == 1
 
 
 def test_chain_example_is_tight_and_feasible_in_closed_loop():
-    result = solve(qg.load(CHAIN), rng=0)
+    problem = qg.load(CHAIN)
+    result = solve(problem, rng=0)
     assert result.status == "optimal"
     assert result.cost == pytest.approx(1.8090020, rel=1e-5)  # Clarabel, this file
     assert result.slack.vertices == 2 ** 12
     assert abs(result.margin) <= 1e-6  # some constraint is active at the optimum
-    check_controller(result, result.structure)
+    check_controller(result, result.structure, problem)
 
 
 def _with(problem, disturbance):
@@ -152,7 +191,7 @@ def test_polytope_and_ball_hold_under_sampling_and_their_worst_case_is_attained(
     problem = _with(qg.load(CHAIN), SETS[kind])
     result = solve(problem, samples=2000, rng=7)
     assert result.status == "optimal"
-    check_controller(result, problem.structure)
+    check_controller(result, problem.structure, problem)
     # sampling never beats the support function ...
     assert result.slack.worst >= result.margin - 1e-7
     # ... and the support function's maximizer attains it, in the closed loop: the
@@ -163,11 +202,13 @@ def test_polytope_and_ball_hold_under_sampling_and_their_worst_case_is_attained(
     F, G, P = (st_.numeric(k) for k in ("F", "G", "P"))
     a = (F @ result.Q @ P + G)[row, :4 * 3].reshape(1, 4, 3)
     w = maximizer(problem.control.disturbance, a)
-    _, _, sim = closed_loop(problem.plant, problem.control, L=result.L, g=result.g, w=w)
+    sim = closed_loop(problem.plant, problem.control, L=result.L, g=result.g, w=w).slack
     assert sim[0, row] == pytest.approx(result.margin, abs=1e-6)
     if kind == "polytope":
         assert result.slack.vertices == 4 ** 4
         assert abs(result.slack.worst - result.margin) <= 1e-6
+        status, value = vertex_reference(problem.plant, problem.structure, problem.control)
+        assert status == "optimal" and abs(result.cost - value) <= TOL * value
     else:
         assert result.slack.vertices == 0
 
@@ -220,8 +261,8 @@ def test_closure_is_a_lower_bound_and_subset_a_feasible_structured_controller():
     assert low.cost <= feasible.cost + 1e-6
     S = problem.structure.stacked()
     assert (low.structure.stacked() >= S).all() and (feasible.structure.stacked() <= S).all()
-    check_controller(feasible, problem.structure)  # in Sparse(S) itself
-    check_controller(low, low.structure)
+    check_controller(feasible, problem.structure, problem)  # in Sparse(S) itself
+    check_controller(low, low.structure, problem)
     # the sub-structure's controller is one of the structure's, so the structure's true
     # optimum lies between the two
     status, value = vertex_reference(problem.plant, feasible.structure, problem.control)
@@ -238,6 +279,9 @@ def test_bad_arguments():
         solve(qg.load(ROOT / "examples" / "paper-example-1.toml"))
     with pytest.raises(qg.InvalidInputError, match="rng: expected None, an int"):
         solve(problem, rng="seed")
+    with pytest.raises(qg.InvalidInputError, match="rng: expected None, an int >= 0 or a "
+                       "numpy Generator, found -1"):
+        solve(problem, rng=-1)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -255,5 +299,5 @@ def test_measurement_noise_and_fewer_disturbances_match_vertex_enumeration(seed)
     status, value = vertex_reference(plant, structure, control)
     assert status == result.status == "optimal"
     assert abs(result.cost - value) <= TOL * max(1.0, value)
-    check_controller(result, structure)
+    check_controller(result, structure, qg.Problem(plant, structure, control=control))
     assert abs(result.slack.worst - result.margin) <= TOL

@@ -105,7 +105,7 @@ def test_maps_between_output_and_disturbance_feedback_agree_with_the_closed_loop
     assert all(not blocks[k, :, j].any() for k in range(N + 1) for j in range(N + 1)
                if j > k or k == N or j == N)
     # u = Q P w + v, against u = L y + g simulated step by step (floats)
-    _, u, _ = closed_loop(plant, control, L=L.astype(float), g=g.astype(float), w=w[None])
+    u = closed_loop(plant, control, L=L.astype(float), g=g.astype(float), w=w[None]).u
     wb = np.concatenate([w.ravel(), np.zeros(plant.nw)])
     expected = (Q.astype(float) @ st_.numeric("P") @ wb + v.astype(float))[:plant.m * N]
     scale = 1 + np.abs(expected).max()

@@ -9,7 +9,10 @@ or ``--restrict subset`` was given; or the problem is infeasible or the solver f
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import sys
 
 import numpy as np
 
@@ -45,7 +48,8 @@ def add_parser(sub) -> None:
     solve.add_argument("--samples", type=positive, default=1000, metavar="N",
                        help="disturbance sequences simulated in closed loop (default 1000), "
                             "besides every vertex when there are few")
-    solve.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    solve.add_argument("--seed", type=_seed, default=0,
+                       help="seed of the sampling, an integer >= 0 (default 0)")
     solve.set_defaults(run=_solve)
 
 
@@ -60,8 +64,9 @@ def _solve(args: argparse.Namespace) -> int:
             raise InvalidInputError("control", expected="a [control] section (x0, constraints, "
                                     "disturbance) for qigraph solve", found="nothing (missing)",
                                     source=path)
-        result = solve(problem, solver=args.solver, relax=args.relax or args.restrict,
-                       samples=args.samples, rng=args.seed)
+        with _solver_output_to_stderr():
+            result = solve(problem, solver=args.solver, relax=args.relax or args.restrict,
+                           samples=args.samples, rng=args.seed)
     except NotQIError as exc:
         if args.format == "json":
             print(json.dumps({"file": path, "status": "not_qi", **exc.report.to_dict()}))
@@ -88,11 +93,46 @@ def _solve(args: argparse.Namespace) -> int:
     return EXIT_OK if result.solved else EXIT_NO
 
 
+def _seed(text: str) -> int:
+    """``argparse`` type: an integer >= 0 (numpy's seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {text!r}")
+    return value
+
+
+@contextlib.contextmanager
+def _solver_output_to_stderr():
+    """Send what solvers print on file descriptor 1 (HiGHS prints a banner from C++ on
+    every solve, whatever cvxpy's ``verbose``) to descriptor 2: standard output is the
+    report, and ``--format json`` must stay one JSON object."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no descriptor 1: nothing to protect
+        saved = None
+    if saved is None:
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def _text(path: str, problem, result) -> str:
     N = result.structure.horizon
     m, p = problem.plant.m, problem.plant.p
     if not result.solved:
         lines = [f"{path}: {result.status} (solver {result.solver}): no controller"]
+        if result.solver_message:
+            lines.append(f"  the solver says: {result.solver_message}")
         if result.infeasible:
             lines.append(f"  {plural(len(result.infeasible), 'constraint', 'constraints')} "
                          "cannot hold for every disturbance (least total violation):")

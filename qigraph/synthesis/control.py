@@ -284,8 +284,10 @@ class Control:
         for key, M in (("state_cost", self.state_cost), ("input_cost", self.input_cost),
                        ("terminal_cost", self.terminal_cost)):
             if not np.array_equal(M, M.T):
+                i, j = np.argwhere(M != M.T)[0]
                 raise InvalidInputError(key, expected="a symmetric matrix",
-                                        found="M != M^T")
+                                        found=f"[{i}][{j}] = {format_rational(M[i, j])} but "
+                                        f"[{j}][{i}] = {format_rational(M[j, i])}")
             if not is_psd(M):
                 raise InvalidInputError(key, expected="a positive semidefinite matrix "
                                         "(a convex cost)", found="an indefinite matrix")
@@ -372,10 +374,10 @@ class Control:
                 f"disturbance={self.disturbance.kind!r})")
 
 
-_FILE_KEYS = {"U": "constraints.U", "V": "constraints.V", "b": "constraints.b",
+_FILE_KEYS = {"x0": "x0", "U": "constraints.U", "V": "constraints.V", "b": "constraints.b",
               "R": "constraints.R", "z": "constraints.z", "state_cost": "cost.state",
               "input_cost": "cost.input", "terminal_cost": "cost.terminal"}
-"""File keys (relative to ``control``) of the constructor's parameters."""
+"""File keys (relative to ``control``) of the constructor's array parameters."""
 
 
 def _disturbance(tree: dict, *, nw: int) -> Disturbance:

@@ -18,6 +18,7 @@ sample :math:`\mathcal W` and list its vertices; those are for verification only
 
 from __future__ import annotations
 
+import functools
 import itertools
 from fractions import Fraction
 
@@ -148,7 +149,8 @@ def vertices(disturbance, *, N: int, nw: int) -> np.ndarray | None:
 
 def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
     r"""The vertices of :math:`\{w : H_w w \le h_w\}`, exactly (Fractions), by solving
-    every square subsystem of active rows.  Small sets only.
+    every square subsystem of active rows (python-flint): :math:`\binom{q}{n_w}` of them,
+    so small sets only.
 
     Raises
     ------
@@ -161,23 +163,36 @@ def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
     >>> sorted(map(tuple, polytope_vertices(H, np.array([1, 1, 1], dtype=object)).tolist()))
     [(Fraction(-2, 1), Fraction(1, 1)), (Fraction(1, 1), Fraction(-2, 1)), (Fraction(1, 1), Fraction(1, 1))]
     """
+    return _polytope_vertices(tuple(map(tuple, Hw.tolist())), tuple(hw.tolist()))
+
+
+@functools.lru_cache(maxsize=16)
+def _polytope_vertices(H: tuple, h: tuple) -> np.ndarray:
+    """:func:`polytope_vertices` on hashable rows, cached: a solve enumerates the set's
+    vertices for the margin, the sampling and the vertex check."""
+    import flint
     import sympy
 
-    q, nw = Hw.shape
-    Hs = sympy.Matrix(q, nw, [sympy.Rational(x.numerator, x.denominator) for x in Hw.flat])
+    q, nw = len(H), len(H[0])
+    Hs = sympy.Matrix(q, nw, [sympy.Rational(x.numerator, x.denominator) for r in H for x in r])
     if not _bounded(Hs):
         raise InvalidInputError("disturbance", expected="a bounded polytope",
                                 found="an unbounded set {Hw w <= hw}")
+    Hf = flint.fmpq_mat(q, nw, [flint.fmpq(x.numerator, x.denominator) for r in H for x in r])
+    hf = [flint.fmpq(x.numerator, x.denominator) for x in h]
     found = set()
     for rows in itertools.combinations(range(q), nw):
-        M = Hs.extract(list(rows), list(range(nw)))
-        if M.det() == 0:
+        M = flint.fmpq_mat(nw, nw, [Hf[i, j] for i in rows for j in range(nw)])
+        try:
+            x = M.solve(flint.fmpq_mat(nw, 1, [hf[i] for i in rows]))
+        except ZeroDivisionError:  # singular: these rows meet in no single point
             continue
-        x = M.LUsolve(sympy.Matrix([sympy.Rational(hw[i].numerator, hw[i].denominator)
-                                    for i in rows]))
-        if all((Hs.row(i) * x)[0] <= hw[i] for i in range(q)):
-            found.add(tuple(Fraction(int(v.p), int(v.q)) for v in x))
-    return np.array(sorted(found), dtype=object).reshape(-1, nw)
+        Hx = Hf * x
+        if all(Hx[i, 0] <= hf[i] for i in range(q)):
+            found.add(tuple(Fraction(int(x[i, 0].p), int(x[i, 0].q)) for i in range(nw)))
+    out = np.array(sorted(found), dtype=object).reshape(-1, nw)
+    out.flags.writeable = False  # shared by every caller
+    return out
 
 
 def _bounded(Hs) -> bool:

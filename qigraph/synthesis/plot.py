@@ -47,9 +47,10 @@ def plot_tubes(problem, result, *, path, samples: int = 1000, rng=None) -> None:
     N, n, m = result.structure.horizon, plant.n, plant.m
     rng, seed = resolve_rng(rng)
     w = sample(control.disturbance, count=samples, N=N, nw=plant.nw, rng=rng)
-    x, u, _ = closed_loop(plant, control, L=result.L, g=result.g, w=w)
-    x0, u0, _ = closed_loop(plant, control, L=result.L, g=result.g,
-                            w=np.zeros((1, N, plant.nw)))
+    tube = closed_loop(plant, control, L=result.L, g=result.g, w=w)
+    x, u = tube.x, tube.u
+    nominal = closed_loop(plant, control, L=result.L, g=result.g, w=np.zeros((1, N, plant.nw)))
+    x0, u0 = nominal.x, nominal.u
     fig, axes = plt.subplots(n + m, 1, figsize=(6, 1.8 * (n + m)), sharex=True,
                              squeeze=False)
     for i in range(n):
@@ -65,15 +66,16 @@ def plot_tubes(problem, result, *, path, samples: int = 1000, rng=None) -> None:
         for value in tlo + thi:
             ax.plot([N], [value], "rv" if value in thi else "r^")
         ax.set_ylabel(f"x[{i}]")
+    held = lambda values: np.append(values, values[-1])  # noqa: E731 - u_k on [k, k+1)
     for a in range(m):
         ax = axes[n + a, 0]
-        steps = np.arange(N)
-        ax.fill_between(steps, u[:, :, a].min(axis=0), u[:, :, a].max(axis=0), alpha=0.3,
-                        step="mid")
-        ax.step(steps, u0[0, :, a], "k-", lw=1, where="mid")
+        steps = np.arange(N + 1)
+        ax.fill_between(steps, held(u[:, :, a].min(axis=0)), held(u[:, :, a].max(axis=0)),
+                        alpha=0.3, step="post")
+        ax.step(steps, held(u0[0, :, a]), "k-", lw=1, where="post")
         lo, hi = single_variable_bounds(control.V, control.U, control.b, a)
         for value in lo + hi:
-            ax.plot(steps, [value] * N, "r--", lw=1)
+            ax.plot(steps, [value] * (N + 1), "r--", lw=1)
         ax.set_ylabel(f"u[{a}]")
     axes[0, 0].legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("k")

@@ -40,13 +40,15 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from decimal import Decimal
 
 import numpy as np
 
 from ..errors import InvalidInputError, QIGraphError
 from . import maps
+from .control import _FILE_KEYS
 from .disturbance import polytope_vertices, robust_support
-from .simulate import SlackReport, row_label, worst_slack
+from .simulate import SlackReport, resolve_rng, row_label, worst_slack
 from .stacked import Stacked
 
 __all__ = ["solve", "build", "robust_slack", "Program", "Synthesis", "NotQIError", "InfeasibleRow",
@@ -258,6 +260,7 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     import cvxpy as cp
 
     start = time.perf_counter()
+    _require_float_range(plant, control)
     N, m, nw = structure.horizon, plant.m, plant.nw
     st = Stacked(plant, control, horizon=N) if stacked is None else stacked
     F, c = st.numeric("F"), st.numeric("c")
@@ -290,6 +293,26 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     problem = cp.Problem(cp.Minimize(goal), constraints)
     return Program(problem=problem, q=q, v=v, entries=(rows, cols), stacked=st, excess=excess,
                    build_seconds=time.perf_counter() - start)
+
+
+def _require_float_range(plant, control) -> None:
+    """Every number of the plant and of ``control`` as a float, the solver's arithmetic
+    (the file is exact, so ``1e400`` is a valid number that no float holds)."""
+    d = control.disturbance
+    arrays = [(f"plant.{k}", getattr(plant, k)) for k in "ABCDH"] + [
+        (f"control.{_FILE_KEYS[k]}", getattr(control, k)) for k in _FILE_KEYS]
+    arrays += [(f"control.disturbance.{k}", getattr(d, k)) for k in ("bound", "Hw", "hw")
+               if getattr(d, k) is not None]
+    for key, M in arrays:
+        for index, x in np.ndenumerate(M):
+            try:
+                float(x)
+            except OverflowError:
+                where = "".join(f"[{i}]" for i in index)
+                about = format(Decimal(x.numerator) / Decimal(x.denominator), ".3e")
+                raise InvalidInputError(key + where, expected="a number within floating-point "
+                                        "range (|x| <= 1.8e308) for the solver",
+                                        found=f"about {about}") from None
 
 
 def _quadratic_cost(control, x, v, *, N: int):
@@ -354,6 +377,9 @@ class Synthesis:
     build_seconds, solve_seconds : float
     variables : int
         Scalar decision variables of :math:`(\mathbf Q, \mathbf v)`.
+    solver_message : str or None
+        Why the solver failed (cvxpy's ``SolverError``) when ``status`` is
+        ``"solver_error"``, else None.
     """
 
     status: str
@@ -374,6 +400,7 @@ class Synthesis:
     build_seconds: float = 0.0
     solve_seconds: float = 0.0
     variables: int = 0
+    solver_message: str | None = None
 
     @property
     def solved(self) -> bool:
@@ -389,6 +416,7 @@ class Synthesis:
                "sparsity_tolerance": self.sparsity_tolerance, "sparsity_ok": self.sparsity_ok,
                "solver": self.solver, "build_seconds": self.build_seconds,
                "solve_seconds": self.solve_seconds, "variables": self.variables,
+               "solver_message": self.solver_message,
                "infeasible": [r.to_dict() for r in self.infeasible]}
         out.update(self.slack.to_dict() if self.slack else
                    {"worst_slack": None, "worst_row": None, "samples": 0, "vertices": 0,
@@ -459,6 +487,8 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
     if relax is not None and relax not in RELAXATIONS:
         raise InvalidInputError("relax", expected="None or one of " + ", ".join(RELAXATIONS),
                                 found=repr(relax))
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        resolve_rng(rng)  # a bad seed is refused before the solver runs, not after
     if control.disturbance.kind == "polytope":  # sampling and vertices need it bounded
         try:
             polytope_vertices(control.disturbance.Hw, control.disturbance.hw)
@@ -477,15 +507,17 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
         relax = None
     program = build(plant, structure, control, objective=objective)
     start = time.perf_counter()
+    message = None
     try:
         program.problem.solve(solver=solver.upper())
         status = program.problem.status
-    except cp.SolverError:
-        status = "solver_error"
+    except cp.SolverError as exc:
+        status, message = "solver_error", str(exc)
     solve_seconds = time.perf_counter() - start
     common = dict(structure=structure, relaxation=relax, sparsity_tolerance=SPARSITY_TOL,
                   solver=solver.upper(), build_seconds=program.build_seconds,
-                  solve_seconds=solve_seconds, variables=program.q.size + program.v.size)
+                  solve_seconds=solve_seconds, variables=program.q.size + program.v.size,
+                  solver_message=message)
     if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         infeasible = ()
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):

@@ -13,12 +13,13 @@ check is exhaustive.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .disturbance import sample, vertices
 
-__all__ = ["closed_loop", "worst_slack", "SlackReport", "resolve_rng", "row_label"]
+__all__ = ["closed_loop", "worst_slack", "ClosedLoop", "SlackReport", "resolve_rng", "row_label"]
 
 
 def resolve_rng(rng) -> tuple[np.random.Generator, int | None]:
@@ -28,18 +29,30 @@ def resolve_rng(rng) -> tuple[np.random.Generator, int | None]:
         return rng, None
     if rng is None:
         seed = int(np.random.SeedSequence().entropy % (1 << 63))
-    elif isinstance(rng, int | np.integer) and not isinstance(rng, bool):
+    elif isinstance(rng, int | np.integer) and not isinstance(rng, bool) and rng >= 0:
         seed = int(rng)
     else:
         from ..errors import InvalidInputError
 
-        raise InvalidInputError("rng", expected="None, an int or a numpy Generator",
-                                found=type(rng).__name__)
+        raise InvalidInputError("rng", expected="None, an int >= 0 or a numpy Generator",
+                                found=repr(rng) if isinstance(rng, int | np.integer)
+                                else type(rng).__name__)
     return np.random.default_rng(seed), seed
 
 
+class ClosedLoop(NamedTuple):
+    """Simulated closed-loop trajectories (see :func:`closed_loop`)."""
+
+    x: np.ndarray
+    """States, ``(count, N+1, n)``."""
+    u: np.ndarray
+    """Inputs, ``(count, N, m)``."""
+    slack: np.ndarray
+    """Constraint slacks, ``(count, Ns + r)``."""
+
+
 def closed_loop(plant, control, *, L: np.ndarray, g: np.ndarray, w: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                ) -> ClosedLoop:
     r"""Simulate ``w.shape[0]`` disturbance sequences at once.
 
     Parameters
@@ -52,9 +65,9 @@ def closed_loop(plant, control, *, L: np.ndarray, g: np.ndarray, w: np.ndarray
 
     Returns
     -------
-    x : (count, N+1, n)
-    u : (count, N, m)
-    slack : (count, Ns + r)
+    ClosedLoop
+        ``x`` ``(count, N+1, n)``, ``u`` ``(count, N, m)`` and ``slack``
+        ``(count, Ns + r)``:
         Row :math:`k s + i` is row :math:`i` of :math:`U x_k + V u_k \le b`, row
         :math:`N s + i` row :math:`i` of :math:`R x_N \le z`.
     """
@@ -74,7 +87,7 @@ def closed_loop(plant, control, *, L: np.ndarray, g: np.ndarray, w: np.ndarray
         x[:, k + 1] = x[:, k] @ A.T + u[:, k] @ B.T + w[:, k] @ D.T
     slack = np.concatenate(
         [(b - x[:, :N] @ U.T - u @ V.T).reshape(count, -1), z - x[:, N] @ R.T], axis=1)
-    return x, u, slack
+    return ClosedLoop(x=x, u=u, slack=slack)
 
 
 @dataclass(frozen=True)
@@ -133,7 +146,7 @@ def worst_slack(plant, control, *, L: np.ndarray, g: np.ndarray, horizon: int,
     def visit(w):
         nonlocal worst, row
         for start in range(0, len(w), batch):
-            slack = closed_loop(plant, control, L=L, g=g, w=w[start:start + batch])[2]
+            slack = closed_loop(plant, control, L=L, g=g, w=w[start:start + batch]).slack
             if slack.size and slack.min() < worst:
                 worst = float(slack.min())
                 row = int(np.unravel_index(slack.argmin(), slack.shape)[1])

@@ -22,6 +22,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..errors import InvalidInputError
+
 __all__ = ["Stacked"]
 
 NAMES = ("A", "E", "B", "E_D", "C", "H", "U", "V", "F", "G", "c", "P", "CB", "CA")
@@ -121,7 +123,13 @@ class Stacked:
     def numeric(self, name: str) -> np.ndarray:
         """The float copy of the stacked matrix ``name`` (one of :data:`NAMES`), cached."""
         if name not in self._numeric:
-            out = getattr(self, name).astype(float)
+            try:
+                out = getattr(self, name).astype(float)
+            except OverflowError:
+                raise InvalidInputError(
+                    "plant", expected="stacked matrices within floating-point range (|x| <= "
+                    "1.8e308) for the solver", found=f"an entry of {name} (powers of A up to "
+                    f"A^{self.horizon}) beyond it") from None
             out.flags.writeable = False
             self._numeric[name] = out
         return self._numeric[name]
