@@ -11,8 +11,10 @@ For each size two structures are timed:
   parameters, the expensive case.
 
 ``closure`` is timed on the random structure, and ``maximal_subset`` too while the
-structure has at most ``SUBSET_ENTRIES`` entries (it re-tests after each removal).  Each time is the best of ``--repeat`` runs;
-the table says where each stays under a second.
+structure has at most ``SUBSET_ENTRIES`` entries (it removes entries one at a time,
+updating its tallies, and then offers each removed entry back).  Each time is the best of
+``--repeat`` runs (``maximal_subset``: one run); the table says where each stays under a
+second.
 
 Run: ``python benchmarks/certify.py`` (``--quick`` for the two smallest sizes).
 """
@@ -31,7 +33,7 @@ from qigraph.nearest import closure, maximal_subset
 SIZES = ((5, 10), (10, 20), (20, 20), (20, 40), (40, 40), (40, 80))
 """(m = p = n, N)."""
 
-SUBSET_ENTRIES = 2000
+SUBSET_ENTRIES = 5000
 
 
 def best(fn, *, repeat: int) -> tuple[float, object]:

@@ -101,6 +101,8 @@ class Explanation:
         One per violated entry :math:`(k, j, a, b)`, sorted by entry (all of them).
     added : tuple of (k, j, a, b)
         The entries the QI closure adds to :math:`\\mathbf S`, sorted.
+    tolerance : float or None
+        The relative tolerance of the ``numeric`` arithmetic, else None.
     """
 
     qi: bool
@@ -108,6 +110,7 @@ class Explanation:
     arithmetic: str
     chains: tuple[Chain, ...]
     added: tuple[tuple[int, int, int, int], ...]
+    tolerance: float | None = None
 
     def blocks(self) -> dict[tuple[int, int], list[Chain]]:
         """The chains grouped by the block :math:`(k, j)` of their missing entry, in order."""
@@ -119,8 +122,9 @@ class Explanation:
 
     def to_dict(self) -> dict:
         """JSON: verdict, violations grouped by block with counts, the closure's entries."""
+        tolerance = {} if self.tolerance is None else {"tolerance": self.tolerance}
         return {
-            "qi": self.qi, "method": self.method, "arithmetic": self.arithmetic,
+            "qi": self.qi, "method": self.method, "arithmetic": self.arithmetic, **tolerance,
             "violated_entries": len(self.chains),
             "blocks": [{"k": k, "j": j, "missing": len(chains),
                         "entries": [{"a": c.violation.a, "b": c.violation.b, **c.to_dict()}
@@ -132,14 +136,16 @@ class Explanation:
     def text(self, *, per_block: int = 3, added: int = 20) -> str:
         """The explanation in words: at most ``per_block`` chains spelled out per block and
         ``added`` entries of the closure listed (the rest counted)."""
+        how = f"{self.arithmetic} arithmetic" + (
+            "" if self.tolerance is None else f", rtol {self.tolerance:g}")
         if self.qi:
-            return (f"QI ({self.arithmetic} arithmetic, method {self.method}): every "
+            return (f"QI ({how}, method {self.method}): every "
                     "information-plant-information path has its direct information edge; "
                     "nothing to explain")
         groups = self.blocks()
         generic = (" (for generic plants with this graph; exact arithmetic may still find QI)"
                    if self.arithmetic == "structural" else "")
-        lines = [f"NOT QI ({self.arithmetic} arithmetic, method {self.method}): "
+        lines = [f"NOT QI ({how}, method {self.method}): "
                  f"{plural(len(self.chains), 'violated entry', 'violated entries')} of S "
                  f"in {plural(len(groups), 'block', 'blocks')}{generic}"]
         for (k, j), chains in groups.items():
@@ -201,4 +207,4 @@ def explain(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
                       np.argwhere(closed.stacked() & ~structure.stacked()))
         added = tuple(sorted(added))
     return Explanation(qi=report.qi, method=report.method, arithmetic=report.arithmetic,
-                       chains=chains, added=added)
+                       chains=chains, added=added, tolerance=report.tolerance)

@@ -160,7 +160,9 @@ def maximal_subset(plant: Plant, structure: InformationStructure, *, arithmetic:
     is QI, :math:`\underline{\mathbf S} \le \mathbf S`, and for every entry
     :math:`e` of :math:`\mathbf S` not in it, :math:`\underline{\mathbf S} + e` is not QI.
     A QI sub-structure with more entries may exist (:func:`maximum_subset` finds one with
-    the most, for small structures).
+    the most, for small structures).  The tallies are kept up to date through the
+    removals rather than recomputed (a few passes over :math:`\mathbf S` per removal):
+    about a second for a few thousand entries.
 
     Parameters
     ----------
@@ -187,17 +189,7 @@ def maximal_subset(plant: Plant, structure: InformationStructure, *, arithmetic:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     qi = _QITest(deltas, horizon=N, inputs=m, outputs=p)
     S = np.array(structure.stacked())
-    removed: list[tuple[int, int]] = []
-    while True:
-        tally = qi.tally(S)
-        if tally is None:
-            break
-        best = tally.max()
-        candidates = np.argwhere(tally == best)  # in stacked order
-        times = candidates[:, 0] // m
-        worst = tuple(int(x) for x in candidates[int(np.argmax(times == times.max()))])
-        S[worst] = False
-        removed.append(worst)
+    removed = _Tally(S, qi).remove_greedily()
     removed.sort()
     grown = True
     while grown:
@@ -315,33 +307,96 @@ class _QITest:
         fail."""
         r, s = entry
         N, m, p = self.N, self.m, self.p
-        T = np.array(S[:N * m, :N * p])
-        T[r, s] = True
+        T = S[:N * m, :N * p]
+        row, col = T[r].copy(), T[:, s].copy()  # of S + E_{r,s}
+        row[s] = col[r] = True
+        # The rows l with Delta(s, l) = 1 and the columns i with Delta(i, r) = 1 are not
+        # r and s (Delta(s, r) = 0 by causality), so there S + E_{r,s} is S.
         first = T[np.flatnonzero(self.Delta[s])].any(axis=0)
         last = T[:, np.flatnonzero(self.Delta[:, r])].any(axis=1)
-        return not (first & ~T[r]).any() and not (last & ~T[:, s]).any()
+        return not (first & ~row).any() and not (last & ~col).any()
 
-    def tally(self, S: np.ndarray) -> np.ndarray | None:
-        r"""For each entry of :math:`\mathbf S`, the number of violated entries it is a link
-        of; None when there is none (QI).
 
-        :math:`(r, s)` is violated when :math:`\mathbf S(r, s) = 0` but
-        :math:`\mathbf S(r, i)\,\boldsymbol\Delta(i, l)\,\mathbf S(l, s) = 1` for some
-        :math:`i, l`.  A first link :math:`(r, i)` forces the violated :math:`(r, s)` with
-        :math:`\varphi(i, s) = 1`, :math:`\varphi = \boldsymbol\Delta\mathbf S`; a last
-        link :math:`(l, s)` those with :math:`(\mathbf S\boldsymbol\Delta)(r, l) = 1`.
-        The counts are products of 0/1 matrices in float64 restricted to the violated
-        rows and columns: sums of ones below :math:`2^{53}`, hence exact."""
-        causal, phi = self._excess(S)
-        E = binary.excess(binary.product(causal, phi), causal)
-        if not E.any():
-            return None
-        rows, cols = np.flatnonzero(E.any(axis=1)), np.flatnonzero(E.any(axis=0))
-        Ef = E[np.ix_(rows, cols)].astype(np.float64)
-        out = np.zeros(S.shape, dtype=np.int64)
-        left = Ef @ phi[:, cols].T.astype(np.float64)  # (r, i): sum_s E(r, s) phi(i, s)
-        out[rows, :causal.shape[1]] += (left * causal[rows]).astype(np.int64)
-        chained = binary.product(causal[rows], self.Delta)  # (S Delta)(r, l), r violated
-        right = chained.T.astype(np.float64) @ Ef  # (l, s): sum_r (S Delta)(r, l) E(r, s)
-        out[:causal.shape[0], cols] += (right * causal[:, cols]).astype(np.int64)
-        return out
+def _counts(X: np.ndarray, Y: np.ndarray, *, dtype=np.int32) -> np.ndarray:
+    """The integer product of two 0/1 (or small nonnegative integer) matrices, through
+    float64 BLAS: every partial sum is an integer below :math:`2^{53}` (at most the inner
+    dimension times the largest entry), so each count is exact."""
+    return (X.astype(np.float64) @ Y.astype(np.float64)).astype(dtype)
+
+
+class _Tally:
+    r"""The greedy removal of :func:`maximal_subset`, with its counts kept up to date.
+
+    On the causal part of :math:`\mathbf S` (changed in place):
+    :math:`P = \boldsymbol\Delta\mathbf S` and :math:`R = \mathbf S\boldsymbol\Delta`
+    as counts (so :math:`\varphi = \mathrm{Struct}(P)`), the number of chains
+    :math:`W = \mathbf S\boldsymbol\Delta\mathbf S`, the violated entries
+    :math:`E = \mathrm{Struct}(W) \wedge \neg\mathbf S`, and the two tallies
+    :math:`F = E\varphi^T` (how many violated entries :math:`(r, s)` the first link
+    :math:`(r, i)` forces) and :math:`G = \mathrm{Struct}(R)^T E` (likewise for the
+    last link :math:`(l, s)`).  An entry's tally is :math:`F + G` where it is in
+    :math:`\mathbf S`.
+
+    Removing :math:`e = (r_0, c_0)` changes :math:`P` in column :math:`c_0` only,
+    :math:`R` in row :math:`r_0`, :math:`W` in row :math:`r_0` (by
+    :math:`P(c_0, \cdot)`) and column :math:`c_0` (by :math:`R(\cdot, r_0)`; the chain
+    through :math:`e` twice would need :math:`\boldsymbol\Delta(c_0, r_0) \ne 0`, which
+    causality forbids), hence :math:`E` in that row and column; :math:`F` changes in row
+    :math:`r_0` and, elsewhere, only through the term :math:`s = c_0`, and :math:`G` in
+    column :math:`c_0` and, elsewhere, only through the term :math:`r = r_0`.  So one
+    removal costs a few passes over the matrix instead of two matrix products, and
+    the removals are the same as recomputing every tally from scratch.  The counts
+    other than :math:`W` are at most a dimension of :math:`\mathbf S`, so int32.
+    """
+
+    def __init__(self, S: np.ndarray, qi: _QITest):
+        N, m, p = qi.N, qi.m, qi.p
+        self.m = m
+        self.S = S[:N * m, :N * p]  # a view: removals change S
+        Delta = qi.Delta
+        self.Delta = Delta
+        self.P = _counts(Delta, self.S)
+        self.R = _counts(self.S, Delta)
+        self.W = _counts(self.S, self.P, dtype=np.int64)  # up to rows x columns
+        self.phi, self.chained = self.P > 0, self.R > 0
+        self.E = (self.W > 0) & ~self.S
+        self.F = _counts(self.E, self.phi.T)
+        self.G = _counts(self.chained.T, self.E)
+
+    def remove_greedily(self) -> list[tuple[int, int]]:
+        """Remove the most-tallied entry (ties: the later in time, then the first in
+        stacked order) until no entry is violated; return the removed entries."""
+        removed = []
+        while self.E.any():
+            tally = self.F + self.G
+            tally[~self.S] = 0
+            best = tally == tally.max()
+            rows = np.flatnonzero(best.any(axis=1))
+            r = int(rows[np.searchsorted(rows, rows[-1] // self.m * self.m)])
+            worst = (r, int(np.argmax(best[r])))
+            self.remove(worst)
+            removed.append(worst)
+        return removed
+
+    def remove(self, entry: tuple[int, int]) -> None:
+        r0, c0 = entry
+        S, E, F, G = self.S, self.E, self.F, self.G
+        S[r0, c0] = False
+        self.W[r0] -= self.P[c0]  # P(c0, .) and R(., r0) do not involve the entry
+        self.W[:, c0] -= self.R[:, r0]
+        self.P[:, c0] -= self.Delta[:, r0]
+        self.R[r0] -= self.Delta[c0]
+        old_phi, old_chained = self.phi[:, c0].copy(), self.chained[r0].copy()
+        old_row, old_col = E[r0].copy(), E[:, c0].copy()
+        self.phi[:, c0] = self.P[:, c0] > 0
+        self.chained[r0] = self.R[r0] > 0
+        E[r0] = (self.W[r0] > 0) & ~S[r0]
+        E[:, c0] = (self.W[:, c0] > 0) & ~S[:, c0]
+        # F = E phi^T: rows other than r0 change through s = c0 only; row r0 anew.
+        F[np.ix_(np.flatnonzero(old_col), np.flatnonzero(old_phi))] -= 1
+        F[np.ix_(np.flatnonzero(E[:, c0]), np.flatnonzero(self.phi[:, c0]))] += 1
+        F[r0] = self.phi[:, np.flatnonzero(E[r0])].sum(axis=1)
+        # G = chained^T E: columns other than c0 change through r = r0 only; column c0 anew.
+        G[np.ix_(np.flatnonzero(old_chained), np.flatnonzero(old_row))] -= 1
+        G[np.ix_(np.flatnonzero(self.chained[r0]), np.flatnonzero(E[r0]))] += 1
+        G[:, c0] = self.chained[np.flatnonzero(E[:, c0])].sum(axis=0)

@@ -12,10 +12,12 @@ inverse :math:`\mathbf Q(I + \mathbf{CB}\,\mathbf Q)^{-1}` as finite Neumann ser
 causal :math:`\mathbf L`), and the QI test of Definition 2 as boolean products of Python
 integer bit masks.  No qigraph.binary, qigraph.qi, markov_pattern or python-flint.
 
-A certificate that cannot be read (not JSON, a missing key, a wrong ``format``, an entry
-that is not ``[row, col, value]`` with an index in range and an int or ``"p/q"`` value)
-raises :class:`~qigraph.errors.InvalidInputError`; one that can be read but proves
-nothing gets ``valid = False`` and the first failed check in ``reason``.
+A certificate that cannot be read (not JSON, a key repeated in an object, a missing key,
+a wrong ``format``, a ``[control]`` section in the problem, an entry that is not
+``[row, col, value]`` with an index in range and an int or ``"p/q"`` value, a number
+whose decimal exponent exceeds :data:`MAX_EXPONENT`) raises
+:class:`~qigraph.errors.InvalidInputError`; one that can be read but proves nothing gets
+``valid = False`` and the first failed check in ``reason``.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import operator
+import re
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -30,10 +33,20 @@ from pathlib import Path
 from .errors import InvalidInputError
 from .io import loads
 
-__all__ = ["VerifyResult", "verify"]
+__all__ = ["VerifyResult", "verify", "MAX_EXPONENT"]
 
 FORMAT = "qigraph-certificate/1"
 """The certificate format this verifier reads (kept apart from the writer on purpose)."""
+
+MAX_EXPONENT = 4300
+"""The largest decimal exponent, in size, of a value written like ``"1e-5"``, here and
+in the embedded problem: ``"1e100000000"`` is short to write but a hundred million
+digits to compute with (4300 is Python's own limit on the digits of an integer literal)."""
+
+_EXPONENT = f"an exact number with a decimal exponent of at most {MAX_EXPONENT} in size"
+_LONG_EXPONENT = re.compile(r"[\d.][eE][+-]?\d{" + str(len(str(MAX_EXPONENT))) + ",}")
+"""An exponent with as many digits as :data:`MAX_EXPONENT` or more, in JSON text: a
+fast scan, so that only a suspect problem tree is walked value by value."""
 
 Sparse = dict[int, dict[int, Fraction]]
 """A sparse exact matrix: row -> column -> nonzero value."""
@@ -79,7 +92,9 @@ def verify(certificate: dict | str | Path) -> VerifyResult:
     Parameters
     ----------
     certificate : dict or path
-        The certificate tree, or a JSON file holding it.
+        The certificate tree, or a JSON file holding it.  A tree is read as the JSON
+        text it stands for: a float ``0.1`` in its problem means 1/10, as in a file, and
+        a float witness value is refused.
 
     Returns
     -------
@@ -138,21 +153,65 @@ def _read(path: Path) -> dict:
         raise InvalidInputError("file", expected="UTF-8 text", found="undecodable bytes",
                                 source=str(path)) from None
     try:
-        return json.loads(text, parse_float=_FloatText, parse_constant=_bad_constant)
+        return json.loads(text, parse_float=_FloatText, parse_constant=_bad_constant,
+                          object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise InvalidInputError("file", expected="a JSON certificate",
                                 found=f"{exc.msg} at line {exc.lineno} column {exc.colno}",
                                 source=str(path)) from None
     except InvalidInputError as exc:
         raise exc.within(source=str(path)) from None
+    except ValueError as exc:  # an integer literal beyond Python's digit limit
+        raise InvalidInputError("file", expected="a JSON certificate", found=str(exc).split(
+            ";")[0], source=str(path)) from None
+    except RecursionError:
+        raise InvalidInputError("file", expected="a JSON certificate",
+                                found="arrays or objects nested too deeply",
+                                source=str(path)) from None
 
 
 def _bad_constant(name: str):
     raise InvalidInputError("file", expected="finite numbers", found=name)
 
 
+def _unique_keys(pairs: list[tuple[str, object]]) -> dict:
+    """A JSON object, refusing a repeated key (json keeps the last one silently, so a
+    reader of the file and the verifier could see different values)."""
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise InvalidInputError(key, expected="each key once in an object",
+                                    found=f"{key!r} twice")
+        out[key] = value
+    return out
+
+
 def _show(x) -> str:
-    return repr(str(x)) if isinstance(x, _FloatText) else repr(x)
+    text = repr(str(x)) if isinstance(x, _FloatText) else repr(x)
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
+
+
+def _exponent_ok(text: str) -> bool:
+    """Whether the decimal exponent of ``text`` (as in ``"1e-5"``) is at most
+    :data:`MAX_EXPONENT` in size; text without one, or not a number at all, passes here."""
+    _, e, exponent = text.strip().lower().partition("e")
+    try:
+        return not e or abs(int(exponent)) <= MAX_EXPONENT
+    except ValueError:
+        return True
+
+
+def _bounded_strings(tree, key: str) -> None:
+    """Refuse, anywhere in ``tree``, a number written with a huge decimal exponent."""
+    stack = [(tree, key)]
+    while stack:
+        value, where = stack.pop()
+        if isinstance(value, dict):
+            stack.extend((v, f"{where}.{k}") for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((v, f"{where}[{t}]") for t, v in enumerate(value))
+        elif isinstance(value, str) and not _exponent_ok(value):
+            raise InvalidInputError(where, expected=_EXPONENT, found=_show(value))
 
 
 def _table(tree, key: str, *, required: tuple[str, ...], optional: tuple[str, ...] = ()
@@ -186,6 +245,8 @@ def _value(x, key: str) -> Fraction:
     if isinstance(x, int) and not isinstance(x, bool):
         return Fraction(x)
     if isinstance(x, str) and not isinstance(x, _FloatText):
+        if not _exponent_ok(x):
+            raise InvalidInputError(key, expected=_EXPONENT, found=_show(x))
         try:
             return Fraction(x.strip())
         except (ValueError, ZeroDivisionError):
@@ -199,8 +260,9 @@ def _jsonable(tree):
     def default(x):
         if isinstance(x, Fraction):
             return f"{x.numerator}/{x.denominator}"
-        raise TypeError(type(x).__name__)
-    return json.dumps(tree, default=default)
+        raise InvalidInputError("problem", expected="a JSON tree (numbers, strings, lists, "
+                                "objects)", found=f"a {type(x).__name__}")
+    return json.dumps(tree, default=default, ensure_ascii=False)  # \d sees every digit
 
 
 class _Certificate:
@@ -222,8 +284,18 @@ class _Certificate:
         if not isinstance(top["problem"], dict):
             raise InvalidInputError("problem", expected="a JSON object (a problem tree)",
                                     found=type(top["problem"]).__name__)
+        if "control" in top["problem"]:
+            raise InvalidInputError("problem.control", expected="no [control] section (a "
+                                    "certificate is about the plant and the structure only)",
+                                    found="a [control] section")
+        if top.get("method") is not None and not isinstance(top["method"], str):
+            raise InvalidInputError("method", expected="the checker's method name, a string",
+                                    found=_show(top["method"]))
+        text = _jsonable(top["problem"])
+        if _LONG_EXPONENT.search(text):  # then find it, to name its key
+            _bounded_strings(top["problem"], "problem")
         try:
-            problem = loads(_jsonable(top["problem"]), format="json")
+            problem = loads(text, format="json")
         except InvalidInputError as exc:
             raise exc.within(prefix="problem") from None
         plant, structure = problem.plant, problem.structure

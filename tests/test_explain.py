@@ -134,3 +134,16 @@ def test_structural_arithmetic_says_what_it_means(capsys):
     assert main(["explain", "examples/cancellation.toml", "--arithmetic", "structural"]) == 1
     out = capsys.readouterr().out
     assert "NOT QI (structural arithmetic" in out and "generic plants" in out
+
+
+def test_numeric_arithmetic_names_its_tolerance(capsys):
+    assert main(["explain", "examples/cancellation.toml", "--arithmetic", "numeric"]) == 0
+    assert f"(numeric arithmetic, rtol {qg.NUMERIC_RTOL:g}, method" in capsys.readouterr().out
+    assert main(["explain", FORGETTING, "--arithmetic", "numeric", "--format", "json"]) == 1
+    assert json.loads(capsys.readouterr().out)["tolerance"] == qg.NUMERIC_RTOL
+    assert "tolerance" not in explain(*_problem(FORGETTING)).to_dict()
+
+
+def _problem(path):
+    problem = qg.load(path)
+    return problem.plant, problem.structure

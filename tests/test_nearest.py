@@ -117,6 +117,41 @@ def test_maximal_and_maximum_subsets_by_brute_force(case):
     assert int(inner.stacked().sum()) <= best
 
 
+@settings(max_examples=examples(30))
+@given(small_cases(), st.data())
+def test_the_greedy_tallies_stay_exact_under_removals(case, data):
+    """maximal_subset updates its tallies after each removal instead of recomputing them:
+    after every removal (in an order drawn here) they equal the tallies counted from the
+    violated entries of Definition 2, with plain Python sets."""
+    from qigraph.nearest import _QITest, _Tally
+
+    plant, structure = case
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    delta = definition.struct_cb(definition.stacked_cb(plant, N))[:N * p, :N * m]
+    qi_test = _QITest(plant.markov_patterns(max(N - 1, 0)), horizon=N, inputs=m, outputs=p)
+    S = np.array(structure.stacked())
+    tally = _Tally(S, qi_test)
+    entries = [tuple(map(int, e)) for e in np.argwhere(S)]
+    order = data.draw(st.permutations(entries))[:data.draw(st.integers(0, len(entries)))]
+    for step in range(len(order) + 1):
+        if step:
+            tally.remove(order[step - 1])
+        T = S[:N * m, :N * p]
+        rows, cols = T.shape
+        phi = {(i, s) for i in range(cols) for s in range(cols)
+               if any(delta[i, l] and T[l, s] for l in range(rows))}  # noqa: E741
+        chained = {(r, l) for r in range(rows) for l in range(rows)  # noqa: E741
+                   if any(T[r, i] and delta[i, l] for i in range(cols))}
+        violated = {(r, s) for r in range(rows) for s in range(cols) if not T[r, s] and any(
+            T[r, i] and (i, s) in phi for i in range(cols))}
+        assert {tuple(map(int, e)) for e in np.argwhere(tally.E)} == violated
+        first = [[sum((r, s) in violated for s in range(cols) if (i, s) in phi)
+                  for i in range(cols)] for r in range(rows)]
+        last = [[sum((r, s) in violated for r in range(rows) if (r, l) in chained)
+                 for s in range(cols)] for l in range(rows)]  # noqa: E741
+        assert tally.F.tolist() == first and tally.G.tolist() == last
+
+
 def _without(S, dropped):
     T = np.array(S)
     for e in dropped:
@@ -204,3 +239,16 @@ def test_closure_cli_keeps_the_control_section(tmp_path, capsys):
     assert written.control is not None
     assert written.to_dict()["control"] == original.to_dict()["control"]
     assert qg.check(written.plant, written.structure).qi
+
+
+@pytest.mark.parametrize("arithmetic, says", [
+    ("exact", "the QI closure, 0 entries added"),
+    ("numeric", f"the QI closure (numeric arithmetic, rtol {qg.NUMERIC_RTOL:g}), 0 entries"),
+    ("structural", "the QI closure (structural arithmetic: QI for every plant with this graph), "
+                   "1 entry added: S_{1,0}[0, 0]")])
+def test_closure_cli_names_its_arithmetic(tmp_path, capsys, arithmetic, says):
+    """examples/cancellation.toml is QI exactly and numerically, not structurally."""
+    source = ROOT / "examples/cancellation.toml"
+    assert main(["closure", str(source), "--arithmetic", arithmetic,
+                 "--out", str(tmp_path / "o.toml")]) == 0
+    assert says in capsys.readouterr().out

@@ -100,6 +100,13 @@ TAMPERING = [
      "the violation claims S_{2,0}[0, 2] = 0, but it is 1"),
     ("claim of QI for a non-QI structure", QI, set_(("problem",), FORGETTING.to_dict()),
      "the structure is not QI: S CB S is nonzero at (4, 2) where S is 0"),
+    ("claim of QI with a Markov pattern edited so that the test passes", QI,
+     lambda c: (c.update(problem=FORGETTING.to_dict()),
+                c["markov_patterns"][0][1].__setitem__(0, 0)),
+     "recorded Delta_0[1, 0] = 0, but (C A^0 B)[1, 0] = 1"),
+    ("witness L with an extra entry outside S", NOT_QI,
+     set_(("witness", "L"), [[4, 7, 1], [4, 2, 5]]),
+     "L is not in Sparse(S): L(4, 2) = 5 but S(4, 2) = 0"),
     ("Markov pattern bit flipped", QI, set_(("markov_patterns", 0, 0, 1), 1),
      "recorded Delta_0[0, 1] = 1, but (C A^0 B)[0, 1] = 0"),
     ("Markov pattern dropped", QI, lambda c: c["markov_patterns"].pop(),
@@ -213,6 +220,29 @@ BAD_FILES = [
      ["markov_patterns[0][0][0]", "expected 0 or 1", "found 2"]),
     ("inequalities not an integer", edit_text(QI, set_(("inequalities",), "5")),
      ["inequalities", "expected an integer", "found '5'"]),
+    ("repeated key", text_of(NOT_QI).replace('"qi": false', '"qi": true, "qi": false'),
+     ["qi", "expected each key once in an object", "found 'qi' twice"]),
+    ("integer beyond Python's digit limit",
+     text_of(NOT_QI).replace('"value": 1', '"value": 1' + "0" * 5000),
+     ["file", "expected a JSON certificate", "found Exceeds the limit (4300 digits)"]),
+    ("nested too deeply", "[" * 100_000 + "]" * 100_000,
+     ["file", "expected a JSON certificate", "found arrays or objects nested too deeply"]),
+    ("huge exponent in a value", edit_text(NOT_QI, set_(("witness", "value"), "1e4301")),
+     ["witness.value", "expected an exact number with a decimal exponent of at most 4300",
+      "found '1e4301'"]),
+    ("huge exponent in the problem",
+     edit_text(NOT_QI, set_(("problem", "plant", "A", 0, 0), "1e-4301")),
+     ["problem.plant.A[0][0]", "decimal exponent of at most 4300", "found '1e-4301'"]),
+    ("huge exponent in other decimal digits",  # Fraction reads every Unicode digit
+     edit_text(NOT_QI, set_(("problem", "plant", "A", 0, 0), "\u0661e\u0664\u0663\u0660\u0662")),
+     ["problem.plant.A[0][0]", "decimal exponent of at most 4300"]),
+    ("huge exponent in a float literal of the problem",
+     text_of(NOT_QI).replace('"A": [[0, 0, 1]', '"A": [[1e-4301, 0, 1]'),
+     ["problem.plant.A[0][0]", "decimal exponent of at most 4300", "found '1e-4301'"]),
+    ("a [control] section", edit_text(NOT_QI, set_(("problem", "control"), {"x0": [1, 0, 0]})),
+     ["problem.control", "expected no [control] section", "found a [control] section"]),
+    ("method not a string", edit_text(NOT_QI, set_(("method",), {"x": 1})),
+     ["method", "expected the checker's method name, a string", "found {'x': 1}"]),
     ("undecodable bytes", b"\xff\xfe{}", ["file", "expected UTF-8 text"]),
     ("nonexistent file", None, ["file", "expected a readable file", "found No such file"]),
 ]
@@ -234,6 +264,21 @@ def test_unreadable_certificates_exit_2(tmp_path, capsys, name, content, expecte
         assert part in err, (part, err)
     with pytest.raises(qg.InvalidInputError):
         qg.verify(path)
+
+
+def test_a_tree_that_is_not_json_is_bad_input():
+    """verify(dict) reads the tree as the JSON text it stands for: an object that has no
+    JSON text (a numpy array) is bad input, not a TypeError."""
+    import numpy as np
+
+    cert = tampered(NOT_QI, set_(("problem", "plant", "A"), np.zeros((3, 3), int)))
+    with pytest.raises(qg.InvalidInputError, match="problem: expected a JSON tree"):
+        qg.verify(cert)
+
+
+def test_exponents_up_to_the_bound_are_read_exactly():
+    cert = tampered(NOT_QI, set_(("problem", "plant", "A", 0, 2), "1e4300"))
+    assert qg.verify(cert).valid
 
 
 def test_cli_exit_codes_and_messages(tmp_path, capsys):
@@ -262,7 +307,7 @@ def test_the_verifier_imports_nothing_of_the_checker():
         elif isinstance(node, ast.Import):
             imported.update(alias.name for alias in node.names)
     assert imported <= {"__future__", "json", "math", "operator", "dataclasses", "fractions",
-                        "pathlib", ".errors", ".io"}, imported
+                        "pathlib", "re", ".errors", ".io"}, imported
     attributes = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)}
     assert not attributes & {"markov_pattern", "markov_patterns", "stacked_cb",
                              "stacked_cb_pattern", "blocks", "block", "nonzero_blocks"}

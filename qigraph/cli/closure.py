@@ -39,6 +39,7 @@ def add_parser(sub) -> None:
 def _closure(args: argparse.Namespace) -> int:
     from ..io import Problem, dump, load
     from ..nearest import closure, maximal_subset
+    from ..plant import NUMERIC_RTOL
 
     try:
         problem = load(args.file)
@@ -58,10 +59,14 @@ def _closure(args: argparse.Namespace) -> int:
     m, p = structure.inputs, structure.outputs
     names = [f"S_{{{r // m},{s // p}}}[{r % m}, {s % p}]" for r, s in zip(*changed.nonzero(),
                                                                           strict=True)]
+    how = {"exact": "", "structural": " (structural arithmetic: QI for every plant with "
+           "this graph)", "numeric": f" (numeric arithmetic, rtol {NUMERIC_RTOL:g})"}
     if args.subset:
-        what = f"a maximal QI sub-structure, {plural(before - after, 'entry', 'entries')} removed"
+        what = (f"a maximal QI sub-structure{how[args.arithmetic]}, "
+                f"{plural(before - after, 'entry', 'entries')} removed")
     else:
-        what = f"the QI closure, {plural(after - before, 'entry', 'entries')} added"
+        what = (f"the QI closure{how[args.arithmetic]}, "
+                f"{plural(after - before, 'entry', 'entries')} added")
     if names:
         what += ": " + ", ".join(names[:LIST_CHANGES]) + (
             f" and {len(names) - LIST_CHANGES} more" if len(names) > LIST_CHANGES else "")
