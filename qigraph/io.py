@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import tomllib
 from fractions import Fraction
 from pathlib import Path
@@ -19,7 +20,7 @@ import numpy as np
 from . import classes
 from .errors import InvalidInputError, require_keys, require_table
 from .plant import Plant, require_compatible
-from .rational import format_rational
+from .rational import exponent_ok, format_rational
 from .structure import InformationStructure
 
 __all__ = ["Problem", "load", "loads", "dump"]
@@ -141,32 +142,62 @@ def dump(problem: Problem, path: str | Path) -> None:
 
 def _exact_float(text: str):
     """The exact value of a float literal (also beyond the float range, such as ``1e400``);
-    ``inf`` and ``nan`` stay floats, to be rejected where they are used."""
+    ``inf`` and ``nan`` stay floats, and a literal with a huge exponent stays text, to be
+    rejected with its key where they are used."""
+    if not exponent_ok(text):
+        return text
     try:
         return Fraction(text)
     except ValueError:
         return float(text)
 
 
+def _unique_keys(pairs: list) -> dict:
+    """A JSON object, refusing a repeated key (which would hide one of its values)."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise InvalidInputError(key, expected="each key once in its object",
+                                    found="the key again")
+        out[key] = value
+    return out
+
+
 def _parse(text: str, *, format: str) -> dict:
     if format == "json":
         try:
-            tree = json.loads(text, parse_float=_exact_float, parse_constant=float)
+            tree = json.loads(text, parse_float=_exact_float, parse_constant=float,
+                              object_pairs_hook=_unique_keys)
         except json.JSONDecodeError as exc:
             raise InvalidInputError("file", expected="valid JSON",
                                     found=f"{exc.msg} at line {exc.lineno} column {exc.colno}"
                                     ) from None
+        except InvalidInputError:
+            raise
+        except (ValueError, RecursionError) as exc:  # a 5000-digit integer; deep nesting
+            raise InvalidInputError("file", expected="valid JSON of readable size",
+                                    found=_beyond(exc)) from None
     elif format == "toml":
         try:
             tree = tomllib.loads(text, parse_float=_exact_float)
         except tomllib.TOMLDecodeError as exc:
             raise InvalidInputError("file", expected="valid TOML", found=str(exc)) from None
+        except (ValueError, RecursionError) as exc:
+            raise InvalidInputError("file", expected="valid TOML of readable size",
+                                    found=_beyond(exc)) from None
     else:
         raise InvalidInputError("format", expected="toml or json", found=repr(format))
     if not isinstance(tree, dict):
         raise InvalidInputError("file", expected="a table at the top level",
                                 found=type(tree).__name__)
     return tree
+
+
+def _beyond(exc: Exception) -> str:
+    if isinstance(exc, RecursionError):
+        return "arrays or tables nested too deeply"
+    limit = sys.get_int_max_str_digits()
+    return f"an integer of more than {limit} digits" if "digits" in str(exc) else str(exc)
 
 
 def _problem(tree: dict) -> Problem:

@@ -17,7 +17,29 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["as_fraction", "as_rational_matrix", "format_rational"]
+__all__ = ["MAX_EXPONENT", "as_fraction", "as_rational_matrix", "exponent_ok", "format_rational"]
+
+
+MAX_EXPONENT = 4300
+"""The largest decimal exponent, in size, of a number written like ``"1e-5"``:
+``"1e100000000"`` is short to write but a hundred million digits to compute with (4300 is
+Python's own limit on the digits of an integer read from text)."""
+
+
+def exponent_ok(text: str) -> bool:
+    """Whether the decimal exponent of ``text`` (``"2.5e-3"``) is at most
+    :data:`MAX_EXPONENT` in size; text without one, or not a number at all, passes.
+
+    Examples
+    --------
+    >>> exponent_ok("1e-5"), exponent_ok("1/3"), exponent_ok("1e100000000")
+    (True, True, False)
+    """
+    _, e, exponent = text.strip().lower().partition("e")
+    try:
+        return not e or abs(int(exponent)) <= MAX_EXPONENT
+    except ValueError:  # not an exponent, or one of more than 4300 digits
+        return not exponent.strip().lstrip("+-").isdigit()
 
 
 def as_fraction(value, *, key: str = "value") -> Fraction:
@@ -41,6 +63,10 @@ def as_fraction(value, *, key: str = "value") -> Fraction:
     if isinstance(value, numbers.Integral):
         return Fraction(int(value))
     if isinstance(value, str):
+        if not exponent_ok(value):
+            raise InvalidInputError(
+                key, expected=f"a number with a decimal exponent of at most {MAX_EXPONENT} "
+                "in size", found=repr(value) if len(value) <= 40 else repr(value[:40] + "..."))
         try:
             out = Fraction(value.strip())
         except (ValueError, ZeroDivisionError):
