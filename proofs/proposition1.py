@@ -55,6 +55,9 @@ SEED = 20260
 
 THETAS = (Fraction(1, 4), Fraction(1, 2), Fraction(3, 4))
 
+STATS = ("qi", "not_qi", "witness", "random_out", "random_explained", "combinations",
+         "nilpotent", "literal")
+
 
 def _h(X: D.Matrix, Y: D.Matrix) -> D.Matrix:
     """The closed-loop map :math:`h(X, Y) = -X(I - YX)^{-1}` (Definition 1)."""
@@ -106,6 +109,10 @@ def _case(S: np.ndarray, cb: D.Matrix, rng, stats: dict, tally: Tally, label: st
         i, l = next((i, l) for i, l in itertools.product(range(len(cb)), range(len(cb[0])))  # noqa: E741
                     if S[r, i] and pattern[i, l] and S[l, c])
         L1, L2 = _single(S.shape, r, i), _single(S.shape, l, c)
+        product = D.matmul(D.matmul(L1, cb), L2)  # Definition 2 itself, not its binary form
+        tally.expect(D.outside(product, S) == [(r, c)] and product[r][c] == cb[i][l],
+                     f"{label}: E_ri CB E_lc is not CB(i,l) E_rc outside Sparse(S)")
+        stats["literal"] += 1
         Q1, Q2 = youla(L1, cb), youla(L2, cb)
         tally.expect(controller(Q1, cb) == L1 and controller(Q2, cb) == L2,
                      f"{label}: the maps L -> Q -> L do not round-trip")
@@ -129,6 +136,9 @@ def _case(S: np.ndarray, cb: D.Matrix, rng, stats: dict, tally: Tally, label: st
     else:
         stats["qi"] += 1
         L1, L2 = _member(S, rng), _member(S, rng)
+        tally.expect(not D.outside(D.matmul(D.matmul(L1, cb), L2), S),
+                     f"{label}: QI by the binary form, but L1 CB L2 leaves Sparse(S)")
+        stats["literal"] += 1
         tally.expect(_nilpotent(L1, cb), f"{label}: CB L is not nilpotent")
         stats["nilpotent"] += 1
         Q1, Q2 = youla(L1, cb), youla(L2, cb)
@@ -163,8 +173,7 @@ def run(*, quick: bool) -> object:
         "i.e. iff h(S, CB) is convex iff h(S, CB) = S")
     rng = np.random.default_rng(SEED)
     for m, p, N in (SIZES_QUICK if quick else SIZES_FULL):
-        stats = dict.fromkeys(("qi", "not_qi", "witness", "random_out", "random_explained",
-                               "combinations", "nilpotent"), 0)
+        stats = dict.fromkeys(STATS, 0)
         singles = D.all_binary(p, m)
         for idx in itertools.product(range(len(singles)), repeat=N - 1):
             seq = np.array([singles[t] for t in idx] + [np.zeros((p, m), bool)])
@@ -174,8 +183,7 @@ def run(*, quick: bool) -> object:
                 _case(S, cb, rng, stats, tally, f"(m, p, N) = {(m, p, N)}")
         tally.verified.append(_line(f"(m, p, N) = ({m}, {p}, {N}), every structure x every "
                                     f"sequence Delta_0..Delta_{N - 2}", stats))
-    stats = dict.fromkeys(("qi", "not_qi", "witness", "random_out", "random_explained",
-                               "combinations", "nilpotent"), 0)
+    stats = dict.fromkeys(STATS, 0)
     named = []
     ex = D.stacked_s(PRINTED, 3, 2, 3)
     named.append(("Example 1", ex, D.stacked_cb(EA, EB, EC, 3), True))
@@ -218,7 +226,10 @@ def _line(label: str, stats: dict) -> str:
               "them" + (f" (on the other {others}, {stats['random_explained']} explained: "
                         "(L1 - L2) CB (L1 - L2), the midpoint's excess to first order, is zero "
                         "at every violated entry)" if others else ""))
-    return (f"{label}: {stats['qi'] + stats['not_qi']} cases, {stats['not_qi']} not QI, each "
+    return (f"{label}: {stats['qi'] + stats['not_qi']} cases; Definition 2 literally, in "
+            f"exact products, on all {stats['literal']} (E_ri CB E_lc = CB(i,l) E_rc outside "
+            "S where the binary form says not QI, L1 CB L2 inside S for the random pair "
+            f"where it says QI); {stats['not_qi']} not QI, each "
             f"with an exact non-convexity witness ({stats['witness']}); {random}; {stats['qi']} "
             f"QI, {stats['combinations']} convex combinations of random Youla parameters all "
             f"mapped back into Sparse(S) and round-tripped; (CB L)^(N+1) = 0 on "

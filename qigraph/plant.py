@@ -30,7 +30,7 @@ from .errors import InvalidInputError
 from .rational import as_rational_matrix
 from .structure import InformationStructure
 
-__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "require_compatible"]
+__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "require_compatible", "require_signals"]
 
 ARITHMETICS = ("exact", "structural", "numeric")
 """The arithmetics in which Markov patterns can be computed."""
@@ -252,13 +252,30 @@ def require_compatible(plant, structure) -> None:
     """
     if not isinstance(plant, Plant):
         raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
+    require_signals(structure, inputs=plant.m, outputs=plant.p)
+
+
+def require_signals(structure, *, inputs: int, outputs: int) -> None:
+    """Check that ``structure`` is an information structure with blocks ``(inputs,
+    outputs)``: :func:`require_compatible` for a plant given by its sizes (such as a
+    :class:`qigraph.SymbolicPlant`).
+
+    Raises
+    ------
+    InvalidInputError
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> require_signals(qg.sensing([[1, 1]], horizon=2), inputs=1, outputs=2)
+    """
     if not isinstance(structure, InformationStructure):
         raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
                                 found=type(structure).__name__)
-    if (structure.inputs, structure.outputs) != (plant.m, plant.p):
+    if (structure.inputs, structure.outputs) != (inputs, outputs):
         raise InvalidInputError(
             "structure",
-            expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
+            expected=f"blocks of shape (m, p) = {(inputs, outputs)} to match the plant",
             found=f"blocks of shape {(structure.inputs, structure.outputs)}")
 
 

@@ -47,7 +47,8 @@ from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
 from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
 
-__all__ = ["check", "METHODS", "Inequality", "theorem_inequalities"]
+__all__ = ["check", "check_patterns", "METHODS", "PATTERN_METHODS", "Inequality",
+           "theorem_inequalities"]
 
 MAX_VIOLATIONS = 1000
 """Default cap on the violations a report lists (all are counted)."""
@@ -165,6 +166,69 @@ def _sampling(plant: Plant, structure: InformationStructure, *, rng, samples: in
         violations=out.violations, violated_entries=out.violated_entries,
         seed=out.seed, samples=out.samples, witness=out.witness,
         miss_probability=None if found else miss_probability(out.samples))
+
+
+PATTERN_METHODS = ("theorem", "product", "elementwise", "graph")
+"""The methods :func:`check_patterns` runs: those that need the patterns and nothing else
+of the plant."""
+
+
+def check_patterns(structure: InformationStructure, deltas, *, method: str = "theorem",
+                   arithmetic: str = "exact", max_violations: int | None = MAX_VIOLATIONS
+                   ) -> QIReport:
+    r"""Decide QI from the Markov patterns :math:`\Delta_g` alone, without a plant.
+
+    QI depends on the plant only through :math:`\Delta_0, \Delta_1, \dots`; this is for
+    callers that have the patterns but no rational plant, such as the generic patterns
+    of a :class:`qigraph.SymbolicPlant` (:mod:`qigraph.symbolic`).
+
+    Parameters
+    ----------
+    structure : InformationStructure
+    deltas : sequence of (p, m) binary matrices
+        :math:`\Delta_0, \Delta_1, \dots`; at least :math:`N - 1` of them
+        (:math:`N` for ``elementwise``); extra ones are not used.
+    method : str
+        One of :data:`PATTERN_METHODS`.
+    arithmetic : str
+        How the patterns were computed, recorded in the report.
+    max_violations : int or None
+        As in :func:`check`.
+
+    Returns
+    -------
+    QIReport
+
+    Examples
+    --------
+    The chain :math:`x_0 \to x_1` with :math:`B = C = I` has :math:`\Delta_0 = I` and
+    :math:`\Delta_1 = A`; sensing :math:`S = I` over :math:`N = 3` is not QI:
+
+    >>> import qigraph as qg
+    >>> report = check_patterns(qg.sensing([[1, 0], [0, 1]], horizon=3),
+    ...                         [[[1, 0], [0, 1]], [[0, 0], [1, 0]]])
+    >>> report.qi, report.violations
+    (False, (Violation(k=2, h=2, g=1, j=0, a=1, c=1, d=0, b=0),))
+    """
+    if method not in PATTERN_METHODS:
+        raise InvalidInputError("method", expected="one of " + ", ".join(PATTERN_METHODS),
+                                found=repr(method))
+    if not isinstance(structure, InformationStructure):
+        raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
+                                found=type(structure).__name__)
+    _check_limit(max_violations)
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    needed = METHODS[method].patterns(N, 0)
+    deltas = list(deltas)
+    if len(deltas) < needed:
+        raise InvalidInputError("deltas", expected=f"at least {needed} patterns for horizon {N}",
+                                found=f"{len(deltas)}")
+    deltas = [binary.as_binary(D, key=f"deltas[{g}]", shape=(p, m))
+              for g, D in enumerate(deltas[:needed])]
+    count, violated, violations = METHODS[method].run(None, structure, deltas,
+                                                       limit=max_violations)
+    return QIReport(qi=not violated, method=method, arithmetic=arithmetic, inequalities=count,
+                    violations=tuple(violations), violated_entries=violated)
 
 
 # -- the methods -------------------------------------------------------------------------

@@ -38,6 +38,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from . import binary
 from .errors import InvalidInputError
 from .plant import Plant
 from .rational import format_rational
@@ -180,47 +181,52 @@ def sample(plant: Plant, structure: InformationStructure, *, rng=None,
     S = structure.stacked()
     cb = plant.stacked_cb(N)
     scale = math.lcm(*(x.denominator for x in cb.flat))
-    CB = flint.fmpz_mat(cb.shape[0], cb.shape[1], [int(x * scale) for x in cb.flat])
-    support = np.argwhere(S)
+    CB = flint.fmpz_mat(*cb.shape, [x.numerator * (scale // x.denominator) for x in cb.flat])
+    support = np.flatnonzero(S)
     for drawn in range(1, samples + 1):
-        L, Lp = (_member(S, support, generator, flint) for _ in range(2))
-        P = L * CB * Lp
-        values = np.array(P.entries(), dtype=object).reshape(S.shape)
+        (L, Lv), (Lp, Lpv) = (_member(S.shape, support, generator, flint) for _ in range(2))
+        values = np.array((L * CB * Lp).entries(), dtype=object).reshape(S.shape)
         outside = np.argwhere((values != 0) & ~S)
         if outside.size:
-            r, c = map(int, outside[0])
-            witness = Witness(_entries(L), _entries(Lp), (r, c),
-                              Fraction(int(values[r, c]), scale))
-            # sorted by entry (k, j, a, b), as every method reports them
-            order = sorted(outside.tolist(), key=lambda rc: (rc[0] // m, rc[1] // p,
-                                                             rc[0] % m, rc[1] % p))
+            # sorted by entry (k, j, a, b), as every method reports them; the witness's
+            # entry is the first violation's, as a certificate requires
+            order = sorted(map(tuple, outside.tolist()),
+                           key=lambda rc: (rc[0] // m, rc[1] // p, rc[0] % m, rc[1] % p))
+            r, c = order[0]
+            witness = Witness(_entries(support, Lv, S.shape), _entries(support, Lpv, S.shape),
+                              (r, c), Fraction(int(values[r, c]), scale))
             listed = order if limit is None else order[:limit]
-            violations = tuple(_violation(S, cb, r, c, m=m, p=p) for r, c in listed)
+            delta = cb != 0
+            through = binary.product(delta, S)  # (i, c): some l with CB(i,l) != 0, S(l,c) = 1
+            violations = tuple(_violation(S, delta, through, r, c, m=m, p=p) for r, c in listed)
             return Outcome(drawn, seed, violations, witness, len(outside))
     return Outcome(samples, seed, (), None)
 
 
-def _member(S: np.ndarray, support: np.ndarray, generator, flint):
+def _member(shape: tuple[int, int], support: np.ndarray, generator, flint):
+    """A random member of Sparse(S): entries uniform in ``1..R`` on ``support`` (flat
+    indices of the ones of S), as a flint matrix and the drawn values."""
     values = generator.integers(1, SAMPLE_RANGE, size=len(support), endpoint=True)
-    M = flint.fmpz_mat(S.shape[0], S.shape[1])
-    for (r, c), x in zip(support.tolist(), values.tolist(), strict=True):
-        M[r, c] = x
-    return M
+    dense = np.zeros(shape[0] * shape[1], dtype=np.int64)
+    dense[support] = values
+    return flint.fmpz_mat(*shape, dense.tolist()), values
 
 
-def _entries(M) -> tuple[tuple[int, int, int], ...]:
-    cols = M.ncols()
-    return tuple((i // cols, i % cols, int(x)) for i, x in enumerate(M.entries()) if x != 0)
+def _entries(support: np.ndarray, values: np.ndarray, shape: tuple[int, int]
+             ) -> tuple[tuple[int, int, int], ...]:
+    cols = shape[1]
+    return tuple((i // cols, i % cols, x) for i, x in zip(support.tolist(), values.tolist(),
+                                                           strict=True))
 
 
-def _violation(S: np.ndarray, cb: np.ndarray, r: int, c: int, *, m: int, p: int) -> Violation:
+def _violation(S: np.ndarray, delta: np.ndarray, through: np.ndarray, r: int, c: int, *,
+               m: int, p: int) -> Violation:
     r"""The Theorem 1 violation behind a nonzero :math:`(r, c)` outside :math:`\mathbf S`:
     a term :math:`\mathbf L(r,i)\,\mathbf{CB}(i,l)\,\mathbf L'(l,c) \ne 0`, read off the
-    support (the sampled entries are nonzero exactly where :math:`\mathbf S` is one)."""
-    for i in np.flatnonzero(S[r]).tolist():
-        for l in np.flatnonzero(S[:, c]).tolist():  # noqa: E741
-            if cb[i, l] != 0:
-                (k, a), (h, cc) = divmod(r, m), divmod(i, p)
-                (t, d), (j, b) = divmod(l, m), divmod(c, p)
-                return Violation(k=k, h=h, g=h - t - 1, j=j, a=a, c=cc, d=d, b=b)
-    raise AssertionError(f"entry {(r, c)} is nonzero but has no nonzero term")  # pragma: no cover
+    support (the sampled entries are nonzero exactly where :math:`\mathbf S` is one); the
+    first :math:`i`, then the first :math:`l`."""
+    i = int(np.flatnonzero(S[r] & through[:, c])[0])
+    l = int(np.flatnonzero(delta[i] & S[:, c])[0])  # noqa: E741
+    (k, a), (h, cc) = divmod(r, m), divmod(i, p)
+    (t, d), (j, b) = divmod(l, m), divmod(c, p)
+    return Violation(k=k, h=h, g=h - t - 1, j=j, a=a, c=cc, d=d, b=b)

@@ -37,6 +37,7 @@ from hypothesis import strategies as st
 
 from . import binary
 from .classes import delays, events, sensing, sensing_communication, time_varying_delays
+from .errors import InvalidInputError
 from .io import Problem
 from .nearest import close_stacked
 from .plant import Plant
@@ -82,7 +83,7 @@ def _density(density: float | None) -> st.SearchStrategy[int]:
     if density is None:
         return st.integers(1, 10)
     if not (isinstance(density, int | float) and 0 <= density <= 1):
-        raise ValueError(f"density: expected a number in [0, 1], found {density!r}")
+        raise InvalidInputError("density", expected="a number in [0, 1]", found=repr(density))
     return st.just(round(10 * density))
 
 
@@ -118,7 +119,7 @@ def _size(value: int | None, upper: int, name: str) -> st.SearchStrategy[int]:
     if value is None:
         return st.integers(1, upper)
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{name}: expected an integer >= 1 or None, found {value!r}")
+        raise InvalidInputError(name, expected="an integer >= 1 or None", found=repr(value))
     return st.just(value)
 
 
@@ -159,7 +160,7 @@ def plants(draw, *, n: int | None = None, m: int | None = None, p: int | None = 
     if cancellations is None:
         cancellations = draw(st.booleans())
     if cancellations and n is not None and n < 2:
-        raise ValueError(f"n: expected n >= 2 for a cancellation, found {n!r}")
+        raise InvalidInputError("n", expected="n >= 2 for a cancellation", found=repr(n))
     fixed_n, fixed_m, fixed_p = n is not None, m is not None, p is not None
     n = draw(_size(n, max_states, "n") if not cancellations or n is not None
              else st.integers(2, max(2, max_states)))
@@ -224,7 +225,7 @@ def structures(draw, *, m: int | None = None, p: int | None = None,
     if kind is None:
         kind = draw(st.sampled_from(KINDS))
     elif kind not in KINDS:
-        raise ValueError(f"kind: expected one of {', '.join(KINDS)}, found {kind!r}")
+        raise InvalidInputError("kind", expected="one of " + ", ".join(KINDS), found=repr(kind))
     matrix = lambda rows, cols: binary_matrices(rows, cols, density=density)  # noqa: E731
     if kind == "blocks":
         blocks = {(k, j): draw(matrix(m, p)) for k in range(N) for j in range(k + 1)}
@@ -248,18 +249,23 @@ def structures(draw, *, m: int | None = None, p: int | None = None,
 
 
 def class_closure(plant: Plant, structure: InformationStructure) -> InformationStructure:
-    r"""The least QI structure of the same class that contains ``structure``.
+    r"""A QI structure of the same class that contains ``structure``; the least one,
+    except for ``sensing-communication``.
 
     ``blocks``, ``events``, ``delays`` and ``time-varying-delays``: the fixpoint of
     :math:`\mathbf S \leftarrow \mathbf S + \mathbf S\boldsymbol\Delta\mathbf S`
     (:func:`qigraph.nearest.close_stacked`, whose :func:`qigraph.nearest.closure` is
-    the same set as a ``blocks`` structure); a delay structure stays one, since the
-    closure of "known from time :math:`j + d` on" is again of that form.
-    ``sensing``: :math:`S \leftarrow S + \sum_{g \le N-2} S\Delta_g S` (the structure is
-    QI iff :math:`S\Delta_g S \le S` for those :math:`g`).  ``sensing-communication``:
+    the same set as a ``blocks`` structure), the least QI structure of any class that
+    contains ``structure``; a delay structure stays one, since the closure of "known
+    from time :math:`j + d` on" is again of that form.
+    ``sensing``: :math:`S \leftarrow S + \sum_{g \le N-2} S\Delta_g S`, the least QI
+    sensing structure above :math:`S` (QI iff :math:`S\Delta_g S \le S` for those
+    :math:`g`).  ``sensing-communication`` (same :math:`Z`):
     :math:`S \leftarrow S + \sum_{g + r \le N-2} S\Delta_g Z^r S`, after which
-    :math:`S\Delta_g Z^r S \le S \le Z^{g+r+1}S` (Corollary 2).  The Markov patterns are
-    exact.
+    :math:`S\Delta_g Z^r S \le S \le Z^{g+r+1}S`, so Corollary 2 holds.  That is
+    sufficient, not necessary: a structure that is already QI can grow (Corollary 2 only
+    asks :math:`S\Delta_g Z^r S \le Z^{g+r+1}S`), so the result need not be the least
+    QI structure of the class.  The Markov patterns are exact.
 
     Examples
     --------

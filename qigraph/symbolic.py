@@ -14,8 +14,11 @@ exactly when some irreducible factor :math:`f` of :math:`p_{g,c,d}` vanishes at
 :math:`\theta`.  For each irreducible factor :math:`f` of any nonconstant Markov entry,
 the report lists the entries it divides and the verdict of Theorem 1 with those
 entries set to zero (:class:`Condition`): the verdict on
-:math:`\{f = 0\}` minus the zero sets of the other factors.  Where several factors
-vanish at once, the entries of all of them are zero.  Setting entries of
+:math:`\{f = 0\}` minus the zero sets of the other factors.  That set is not empty
+over the complex numbers (:math:`f` divides none of the other factors), but it may have
+no real or rational point (:math:`f = a^2 + 1`; :math:`f = a^2 + b^2` when :math:`a`
+and :math:`b` are factors too).  Where several factors vanish at once, the entries of
+all of them are zero.  Setting entries of
 :math:`\Delta_g` to zero removes terms from every product :math:`S\Delta_g S`, so a
 generically QI structure stays QI for every value (no condition changes it), and a
 generically non-QI one can only become QI or lose violations.
@@ -37,13 +40,13 @@ b - 1 = 0: C A^1 B[1, 0] vanishes; the structure becomes QI
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 
 import numpy as np
 
 from .errors import InvalidInputError
-from .plant import Plant
+from .plant import Plant, require_signals
 from .report import QIReport
 from .structure import InformationStructure
 
@@ -149,6 +152,11 @@ class SymbolicPlant:
         if missing:
             raise InvalidInputError("values", expected="a value for every symbol",
                                     found=f"none for {', '.join(missing)}")
+        unknown = sorted(set(given) - {s.name for s in self.symbols})
+        if unknown:
+            names = ", ".join(s.name for s in self.symbols) or "none"
+            raise InvalidInputError("values", expected=f"only the plant's symbols ({names})",
+                                    found=", ".join(unknown))
         point = [(gen, _qq(as_fraction(given[s.name], key=f"values[{s.name}]")))
                  for gen, s in zip(self._ring.gens, self.symbols, strict=True)]
 
@@ -226,25 +234,18 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
     >>> report.qi, [c.describe() for c in report.conditions]
     (False, ['a = 0: C A^1 B[1, 0] vanishes; the structure becomes QI'])
     """
-    from .qi import _theorem
+    from .qi import check_patterns
 
     if isinstance(plant, Plant):
         plant = SymbolicPlant(plant.A.tolist(), plant.B.tolist(), plant.C.tolist())
     if not isinstance(plant, SymbolicPlant):
         raise InvalidInputError("plant", expected="a qigraph.Plant or a SymbolicPlant",
                                 found=type(plant).__name__)
-    if not isinstance(structure, InformationStructure):
-        raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
-                                found=type(structure).__name__)
-    if (structure.inputs, structure.outputs) != (plant.m, plant.p):
-        raise InvalidInputError(
-            "structure",
-            expected=f"blocks of shape (m, p) = {(plant.m, plant.p)} to match the plant",
-            found=f"blocks of shape {(structure.inputs, structure.outputs)}")
+    require_signals(structure, inputs=plant.m, outputs=plant.p)
     count_needed = max(structure.horizon - 1, 0)
     polys = plant.markov_polynomials(count_needed)
     deltas = list(plant.generic_patterns(count_needed))
-    count, violated, violations = _theorem(None, structure, deltas, limit=max_violations)
+    generic = check_patterns(structure, deltas, method="theorem", max_violations=max_violations)
     factors: dict = {}
     for g, M in enumerate(polys):
         for c, row in enumerate(M):
@@ -258,11 +259,10 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
         vanished = [np.array(D) for D in deltas]
         for g, c, d in entries:
             vanished[g][c, d] = False
-        _, v_count, _ = _theorem(None, structure, vanished, limit=1)
-        conditions.append(Condition(f.as_expr(), entries, v_count == 0, v_count, violated))
-    return QIReport(qi=not violated, method="symbolic", arithmetic="exact", inequalities=count,
-                    violations=tuple(violations), violated_entries=violated,
-                    conditions=tuple(conditions))
+        there = check_patterns(structure, vanished, method="theorem", max_violations=1)
+        conditions.append(Condition(f.as_expr(), entries, there.qi, there.violated_entries,
+                                    generic.violated_entries))
+    return replace(generic, method="symbolic", conditions=tuple(conditions))
 
 
 # -- helpers --------------------------------------------------------------------------------
@@ -270,23 +270,28 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
 def _expressions(M, key: str) -> list[list]:
     import sympy
 
-    from .rational import _rows
-
-    rows = _rows(M.tolist() if hasattr(M, "tolist") else M, key)
+    rows = M.tolist() if hasattr(M, "tolist") else M  # numpy arrays, sympy matrices
+    if not isinstance(rows, list | tuple) or any(not isinstance(r, list | tuple) for r in rows):
+        raise InvalidInputError(key, expected="a matrix (a list of rows)",
+                                found=type(M).__name__ if not isinstance(rows, list | tuple)
+                                else "a list that is not a list of rows")
+    exact = "an exact entry (int, Fraction, rational string or sympy expression)"
     out = []
     for i, row in enumerate(rows):
         out.append([])
         for j, x in enumerate(row):
-            if isinstance(x, float | bool) or isinstance(x, np.floating):
-                raise InvalidInputError(f"{key}[{i}][{j}]", expected="an exact entry "
-                                        "(int, Fraction, rational string or sympy expression)",
-                                        found=repr(x))
+            if isinstance(x, float | bool | np.floating | np.bool_) or x is None:
+                raise InvalidInputError(f"{key}[{i}][{j}]", expected=exact, found=repr(x))
             try:
                 value = sympy.Rational(x.numerator, x.denominator) if isinstance(
                     x, Fraction) else sympy.sympify(x, rational=True)
             except (sympy.SympifyError, TypeError) as exc:
-                raise InvalidInputError(f"{key}[{i}][{j}]", expected="a sympy expression",
+                raise InvalidInputError(f"{key}[{i}][{j}]", expected=exact,
                                         found=repr(x)) from exc
+            if not isinstance(value, sympy.Expr) or value.has(sympy.Float):
+                # a float inside an expression (0.1*a) would be silently rounded to 1/10
+                raise InvalidInputError(f"{key}[{i}][{j}]", expected=exact + " without floats",
+                                        found=repr(x))
             out[-1].append(value)
     return out
 

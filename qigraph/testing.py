@@ -6,7 +6,10 @@ QI on it (a *conjecture*, (plant, parameters) -> bool) wants the smallest plant 
 parameters on which the conjecture and Theorem 1 (``qg.check(method="theorem")``,
 which decides Definition 2) disagree.  :func:`find_disagreement` searches with
 hypothesis and shrinks what it finds; the strategies of :mod:`qigraph.strategies` draw
-sizes small-first, so the shrunk example is small.
+sizes small-first, so the shrunk example is small.  Shrinking stops at a *local*
+minimum: no smaller size or simpler entry that hypothesis tries still disagrees.  That
+is usually the smallest disagreement, but not a proof of it; an exhaustive enumeration
+of the small sizes (as in ``proofs/``) is.
 
 Examples
 --------
@@ -36,6 +39,8 @@ from __future__ import annotations
 import random
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import numpy as np
 
 from .errors import InvalidInputError
 from .plant import Plant
@@ -111,9 +116,10 @@ def disagreement(builder: Callable, conjecture: Callable, plant: Plant, params
         raise InvalidInputError("builder", expected="a function returning an "
                                 "InformationStructure", found=type(structure).__name__)
     guess = conjecture(plant, params)
-    if not isinstance(guess, bool):
+    if not isinstance(guess, bool | np.bool_):  # numpy's bool: (X <= S).all()
         raise InvalidInputError("conjecture", expected="a function returning a bool",
                                 found=type(guess).__name__)
+    guess = bool(guess)
     report = check(plant, structure, method="theorem")
     if guess == report.qi:
         return None
@@ -122,7 +128,7 @@ def disagreement(builder: Callable, conjecture: Callable, plant: Plant, params
 
 def find_disagreement(builder: Callable, conjecture: Callable, *, plants, params,
                       max_examples: int = 1000, rng=None) -> Disagreement | None:
-    """The smallest disagreement hypothesis finds between ``conjecture`` and Theorem 1.
+    """A disagreement between ``conjecture`` and Theorem 1, shrunk by hypothesis.
 
     Parameters
     ----------
@@ -143,8 +149,9 @@ def find_disagreement(builder: Callable, conjecture: Callable, *, plants, params
     Returns
     -------
     Disagreement or None
-        Shrunk by hypothesis; None if ``max_examples`` examples found none (which is
-        evidence, not proof, that the conjecture holds on the strategies' sizes).
+        Shrunk by hypothesis to a local minimum (small sizes first, then entries); None
+        if ``max_examples`` examples found none (which is evidence, not proof, that the
+        conjecture holds on the strategies' sizes).
     """
     from hypothesis import HealthCheck, find, settings
     from hypothesis import strategies as st

@@ -33,10 +33,10 @@ def corollary_1(plant, params) -> bool:
     return all(_leq_product(S, deltas[g], S, bound=S) for g in range(min(plant.n, N - 1)))
 
 
-def corollary_2(plant, params) -> bool:
+def corollary_2(plant, params, *, r_max: int | None = None) -> bool:
     """Corollary 2 (eq. (17)) as printed: S Delta_g Z^r S <= Z^{g+r+1} S for g in
     [0, n-1], r in [0, D(Z)], g + r <= N - 2, with Z >= I and D(Z) the least r with
-    Z^r = Z^{r+1}."""
+    Z^r = Z^{r+1}; only r <= r_max when given (a deliberately weakened test)."""
     S, N = params["S"], params["horizon"]
     m = S.shape[0]
     Z = np.asarray(params["Z"], dtype=bool) | np.eye(m, dtype=bool)
@@ -52,8 +52,9 @@ def corollary_2(plant, params) -> bool:
         return (power(r).astype(np.int64) @ S.astype(np.int64)) > 0
 
     deltas = definition.markov_patterns(plant, max(N - 1, 0))
+    r_top = D if r_max is None else min(D, r_max)
     return all(_leq_product(S, deltas[g], ZS(r), bound=ZS(g + r + 1))
-               for g in range(plant.n) for r in range(D + 1) if g + r <= N - 2)
+               for g in range(plant.n) for r in range(r_top + 1) if g + r <= N - 2)
 
 
 def sensing_params(plant):
@@ -83,10 +84,28 @@ def test_corollary_1_with_the_horizon_agrees_with_theorem_1():
                                  rng=0) is None
 
 
+COMMUNICATION_PLANTS = (strategies.plants(), strategies.plants(n=1, m=3, p=2))
+"""Plants for Corollary 2: all small sizes, and one input more than outputs with n = 1,
+where the communication terms r >= 1 decide (the first strategy rarely draws such a
+case: 3000 examples of it miss the weakened test below, 300 of the second find it)."""
+
+
 def test_corollary_2_agrees_with_theorem_1():
     """Corollary 2 as printed already bounds g + r by N - 2: no correction needed."""
     for conjecture in (corollary_2, lambda plant, p: qg.check(
             plant, build_communication(p), method="corollary").qi):
-        assert find_disagreement(build_communication, conjecture, plants=strategies.plants(),
-                                 params=communication_params, max_examples=examples(300),
-                                 rng=0) is None
+        for plants in COMMUNICATION_PLANTS:
+            assert find_disagreement(build_communication, conjecture, plants=plants,
+                                     params=communication_params,
+                                     max_examples=examples(300), rng=0) is None
+
+
+def test_the_harness_tells_corollary_2_from_its_r_0_part():
+    """Power check: the same search finds that Corollary 2 without its communication
+    terms (r = 0 only) is wrong, so "no disagreement" above is not for lack of cases."""
+    found = find_disagreement(build_communication,
+                              lambda plant, p: corollary_2(plant, p, r_max=0),
+                              plants=COMMUNICATION_PLANTS[1], params=communication_params,
+                              max_examples=examples(300), rng=0)
+    assert found is not None and found.conjecture and not found.theorem
+    assert definition.violated_entries(found.plant, found.structure)

@@ -46,6 +46,8 @@ def assert_witness(report, plant, structure):
     outside = definition.product_outside(_dense(w.L, S.shape), cb, _dense(w.Lprime, S.shape), S)
     assert outside[w.entry] == w.value != 0
     assert {(v.k * m + v.a, v.j * p + v.b) for v in report.violations} == set(outside)
+    first = report.violations[0]  # a certificate's witness is at its violation's entry
+    assert w.entry == (first.k * m + first.a, first.j * p + first.b)
 
 
 @settings(max_examples=examples(200))
@@ -162,3 +164,20 @@ def test_cli_sampling(capsys):
     assert "1/4611686018427387904" in text
     assert main(["check", EXAMPLE_1, "--seed", "7"]) == 2
     assert "--seed: expected only with --method sampling" in capsys.readouterr().err
+
+
+def test_witness_entry_is_the_first_violations_entry():
+    """Violated entries in block row k = 2: (j, a) = (1, 0) comes first in the stacked
+    matrix's row-major order, (0, 1) first in the (k, j, a, b) order of the violations.
+    The witness must sit at violations[0]'s entry, as a certificate requires
+    (qigraph.verifier rejects a witness entry that is not the violation's)."""
+    plant = qg.Plant([[1]], [[1, 1]], [[1]])
+    S = np.zeros((2 * 4, 4), dtype=bool)
+    S[3, 0] = S[3, 1] = S[4, 0] = S[4, 2] = S[5, 2] = True
+    structure = qg.InformationStructure.from_stacked(S, horizon=3, inputs=2, outputs=1)
+    expected = [(2, 0, 1, 0), (2, 1, 0, 0), (2, 1, 1, 0)]
+    assert sorted(definition.violated_entries(plant, structure)) == expected
+    report = qg.check(plant, structure, method="sampling", rng=0)
+    assert [v.entry for v in report.violations] == expected
+    assert report.witness.entry == (2 * 2 + 1, 0 * 1 + 0)
+    assert_witness(report, plant, structure)

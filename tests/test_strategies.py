@@ -66,13 +66,13 @@ def _draw(strategy):
 
 
 def test_bad_arguments_raise():
-    with pytest.raises(ValueError, match="kind: expected one of blocks"):
+    with pytest.raises(qg.InvalidInputError, match="kind: expected one of blocks"):
         _draw(strategies.structures(kind="ring", m=1, p=1, horizon=1))
-    with pytest.raises(ValueError, match="density"):
+    with pytest.raises(qg.InvalidInputError, match="density"):
         _draw(strategies.plants(density=2))
-    with pytest.raises(ValueError, match="n: expected an integer"):
+    with pytest.raises(qg.InvalidInputError, match="n: expected an integer"):
         _draw(strategies.plants(n=0))
-    with pytest.raises(ValueError, match="n >= 2 for a cancellation"):
+    with pytest.raises(qg.InvalidInputError, match="n >= 2 for a cancellation"):
         _draw(strategies.plants(n=1, cancellations=True))
 
 
@@ -91,12 +91,30 @@ def test_qi_problems_are_qi_by_definition_2_and_round_trip(problem):
 @given(strategies.plants(max_states=3), st.data())
 def test_class_closure_agrees_with_the_tests_closure(plant, data):
     """The public closure (qigraph's kernel) and the tests' (tests.definition's Fractions
-    and plain numpy) give the same least QI structure of the class."""
+    and plain numpy) give the same QI structure of the class; for the classes closed
+    under the stacked closure it is the least QI structure containing the drawn one."""
     structure = data.draw(strategies.structures(m=plant.m, p=plant.p, max_horizon=4))
     closed = strategies.class_closure(plant, structure)
     assert closed == close(plant, structure)
     assert closed.kind == structure.kind and structure.issubset(closed)
     assert strategies.class_closure(plant, closed) == closed  # QI: its own closure
+    if structure.kind not in ("sensing", "sensing-communication"):
+        assert np.array_equal(closed.stacked(), close(plant, qg.InformationStructure.from_stacked(
+            structure.stacked(), horizon=structure.horizon, inputs=plant.m,
+            outputs=plant.p)).stacked())
+
+
+def test_sensing_communication_closure_is_qi_but_not_always_least():
+    """The docstring's caveat, pinned: Delta_0 = [[0, 0], [0, 1]] (input 1 moves output
+    1), S = I, Z = [[1, 0], [1, 1]] (input 1 hears input 0), N = 3.  S Delta_0 Z S =
+    [[0, 0], [1, 1]] <= Z S: Corollary 2 holds, the structure is QI; but it is not <= S,
+    so the closure adds S[1, 0]."""
+    plant = qg.Plant([[0]], [[0, 1]], [[0], [1]])
+    structure = qg.sensing_communication([[1, 0], [0, 1]], [[1, 0], [1, 1]], horizon=3)
+    assert definition.is_qi(plant, structure)
+    closed = strategies.class_closure(plant, structure)
+    assert definition.is_qi(plant, closed) and structure.issubset(closed)
+    assert closed.parameters["S"].astype(int).tolist() == [[1, 0], [1, 1]]
 
 
 def test_shrinking_gives_small_examples():

@@ -13,6 +13,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
+from qigraph.qi import PATTERN_METHODS, check_patterns
 from qigraph.symbolic import SymbolicPlant, analyze
 
 from . import definition
@@ -115,6 +116,12 @@ def test_cancellation_by_parameters():
 @pytest.mark.parametrize("call, message", [
     (lambda: SymbolicPlant([[1 / a]], [[1]]), "A: expected polynomial entries"),
     (lambda: SymbolicPlant([[0.5]], [[1]]), r"A\[0\]\[0\]: expected an exact entry"),
+    (lambda: SymbolicPlant([[0.1 * a]], [[1]]), r"A\[0\]\[0\]: expected an exact entry .*"
+     "without floats, found 0.1"),
+    (lambda: SymbolicPlant([[a]], [[sympy.Float(2)]]), r"B\[0\]\[0\]: expected an exact"),
+    (lambda: SymbolicPlant([[None]], [[1]]), r"A\[0\]\[0\]: expected an exact entry"),
+    (lambda: SymbolicPlant([[a]], [[1]]).substitute({"a": 1, "b": 2}),
+     r"values: expected only the plant's symbols \(a\), found b"),
     (lambda: SymbolicPlant([[0, 1]], [[1]]), "A: expected a non-empty square matrix"),
     (lambda: SymbolicPlant([[a]], [[1], [1]]), "B: expected a non-empty rectangular matrix with n = 1 rows"),
     (lambda: SymbolicPlant([[a]], [[1]], [[1, 0]]), "C: expected a non-empty rectangular matrix"
@@ -128,3 +135,27 @@ def test_cancellation_by_parameters():
 def test_bad_input(call, message):
     with pytest.raises(qg.InvalidInputError, match=message):
         call()
+
+
+def test_check_patterns_is_check_on_the_plants_patterns():
+    """The public path the symbolic method decides through (qigraph.qi.check_patterns):
+    given a rational plant's exact patterns, every method it runs reports what check
+    reports on the plant."""
+    for path in ("examples/not-qi-forgetting.toml", "examples/paper-example-1.toml",
+                 "examples/sensing-communication-ring.toml"):
+        problem = qg.load(path)
+        N = problem.structure.horizon
+        deltas = problem.plant.markov_patterns(N)
+        for method in PATTERN_METHODS:
+            got = check_patterns(problem.structure, deltas, method=method, max_violations=None)
+            want = qg.check(problem.plant, problem.structure, method=method, max_violations=None)
+            assert got == want, (path, method)
+    st = qg.sensing([[1, 1]], horizon=3)
+    for call, message in (
+            (lambda: check_patterns(st, [[[1]]]), "deltas: expected at least 2 patterns"),
+            (lambda: check_patterns(st, [[[1], [1]]] * 2, method="corollary"),
+             "method: expected one of theorem"),
+            (lambda: check_patterns(st, [[[1, 1]]] * 2), r"deltas\[0\]: expected"),
+            (lambda: check_patterns("S", [[[1]]]), "structure: expected")):
+        with pytest.raises(qg.InvalidInputError, match=message):
+            call()

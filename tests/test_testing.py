@@ -82,6 +82,14 @@ def test_none_when_the_conjecture_is_theorem_1():
     assert found is None
 
 
+def test_a_numpy_bool_verdict_is_a_verdict():
+    """A conjecture written with numpy returns numpy's bool, ``(X <= S).all()``."""
+    plant = qg.Plant([[0, 0], [1, 0]], [[1, 0], [0, 1]])
+    params = {"S": np.eye(2, dtype=bool), "horizon": 3}
+    found = disagreement(build_sensing, lambda plant, p: np.True_, plant, params)
+    assert found is not None and found.conjecture is True and found.theorem is False
+
+
 @pytest.mark.parametrize("builder, conjecture, message", [
     (lambda p: "not a structure", lambda plant, p: True, "builder: expected a function"),
     (build_sensing, lambda plant, p: 1, "conjecture: expected a function returning a bool"),
