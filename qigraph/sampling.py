@@ -125,7 +125,8 @@ def miss_probability(samples: int) -> Fraction:
 
 def resolve_seed(rng) -> int:
     """The seed to use for ``rng``: None draws one from fresh entropy, an int is used as
-    it is, a numpy Generator gives one draw.
+    it is, a numpy Generator gives one draw.  Drawn seeds are below :math:`2^{53}`, so
+    JSON readers in any language keep them exactly.
 
     Examples
     --------
@@ -133,10 +134,10 @@ def resolve_seed(rng) -> int:
     ...     np.random.default_rng(0))
     (7, True)
     """
-    if rng is None:
-        return int(np.random.SeedSequence().entropy)
+    if rng is None:  # 53 bits: a JSON number that every reader keeps exactly
+        return int(np.random.SeedSequence().entropy) % 2 ** 53
     if isinstance(rng, np.random.Generator):
-        return int(rng.integers(0, 2 ** 63))
+        return int(rng.integers(0, 2 ** 53))
     if isinstance(rng, int | np.integer) and not isinstance(rng, bool) and rng >= 0:
         return int(rng)
     raise InvalidInputError("rng", expected="None, an integer seed >= 0 or a numpy Generator",

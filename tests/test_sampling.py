@@ -181,3 +181,15 @@ def test_witness_entry_is_the_first_violations_entry():
     assert [v.entry for v in report.violations] == expected
     assert report.witness.entry == (2 * 2 + 1, 0 * 1 + 0)
     assert_witness(report, plant, structure)
+
+
+def test_drawn_seeds_are_exact_json_numbers_and_replay():
+    """A seed drawn from fresh entropy or from a Generator stays below 2**53, so any JSON
+    reader keeps it exactly; the recorded seed replays the run."""
+    for rng in (None, np.random.default_rng(1)):
+        seed = sampling.resolve_seed(rng)
+        assert 0 <= seed < 2 ** 53 and float(json.loads(json.dumps(seed))) == seed
+    problem = qg.load(FORGETTING)
+    first = qg.check(problem.plant, problem.structure, method="sampling")
+    again = qg.check(problem.plant, problem.structure, method="sampling", rng=first.seed)
+    assert again.seed == first.seed and again.witness == first.witness
