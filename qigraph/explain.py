@@ -26,11 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cli import plural
 from .nearest import closure
 from .plant import NUMERIC_RTOL, Plant
 from .qi import check
-from .report import Violation
+from .report import Violation, plural
 from .structure import InformationStructure
 
 __all__ = ["Chain", "Explanation", "explain"]

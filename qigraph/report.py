@@ -7,7 +7,18 @@ from fractions import Fraction
 
 from .rational import format_rational
 
-__all__ = ["Violation", "QIReport", "inequality_text"]
+__all__ = ["Violation", "QIReport", "inequality_text", "plural"]
+
+
+def plural(count: int, one: str, many: str) -> str:
+    """``count`` with the noun in the right number.
+
+    Examples
+    --------
+    >>> plural(1, "entry", "entries"), plural(3, "entry", "entries")
+    ('1 entry', '3 entries')
+    """
+    return f"{count} {one if count == 1 else many}"
 
 
 def inequality_text(k: int, h: int, g: int, j: int) -> str:

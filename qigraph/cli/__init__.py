@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from ..errors import InvalidInputError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_NO", "EXIT_OK", "main",
-           "plural", "positive", "report_error"]
+           "positive", "report_error"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_BROKEN_PIPE = 128 + 13
@@ -68,7 +68,3 @@ def positive(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1, found {text!r}")
     return value
 
-
-def plural(count: int, one: str, many: str) -> str:
-    """``"1 entry"``, ``"3 entries"``."""
-    return f"{count} {one if count == 1 else many}"

@@ -11,7 +11,8 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InvalidInputError
-from . import EXIT_OK, plural, report_error
+from ..report import plural
+from . import EXIT_OK, report_error
 
 __all__ = ["add_parser"]
 

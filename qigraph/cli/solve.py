@@ -17,7 +17,8 @@ import sys
 import numpy as np
 
 from ..errors import InvalidInputError
-from . import EXIT_NO, EXIT_OK, plural, positive, report_error
+from ..report import plural
+from . import EXIT_NO, EXIT_OK, positive, report_error
 
 __all__ = ["add_parser"]
 
