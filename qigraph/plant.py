@@ -169,15 +169,20 @@ class Plant:
                [Fraction(1, 1), Fraction(0, 1), Fraction(0, 1)],
                [Fraction(2, 1), Fraction(1, 1), Fraction(0, 1)]], dtype=object)
         """
+        import flint
+
         N, m, p = horizon, self.m, self.p
         out = np.full((p * (N + 1), m * (N + 1)), Fraction(0), dtype=object)
-        X = self.B
+        A, X, C = (flint.fmpq_mat(M.shape[0], M.shape[1],
+                                  [flint.fmpq(x.numerator, x.denominator) for x in M.flat])
+                   for M in (self.A, self.B, self.C))
         for g in range(N):
-            block = self.C.dot(X)
+            block = np.array([Fraction(int(x.p), int(x.q)) for x in (C * X).entries()],
+                             dtype=object).reshape(p, m)
             for l in range(N - g):  # noqa: E741
                 h = l + g + 1
                 out[h * p:(h + 1) * p, l * m:(l + 1) * m] = block
-            X = self.A.dot(X)
+            X = A * X
         return out
 
     def stacked_cb_pattern(self, horizon: int, *, arithmetic: str = "exact",
