@@ -17,7 +17,8 @@ from collections.abc import Sequence
 from ..errors import InvalidInputError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_NO", "EXIT_OK", "main",
-           "positive", "report_error"]
+           "positive", "report_error",
+           "report_unwritable"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_BROKEN_PIPE = 128 + 13
@@ -56,6 +57,14 @@ def report_error(exc: InvalidInputError, *, path: str) -> int:
     text = str(exc) if exc.source else f"{path}: {exc}"
     print(f"qigraph: error: {text}", file=sys.stderr)
     return EXIT_BAD_INPUT
+
+
+def report_unwritable(exc: OSError, *, option: str, path: str) -> int:
+    """The error line for an output file ``path`` (given with ``option``) that cannot be
+    written; return :data:`EXIT_BAD_INPUT`."""
+    return report_error(InvalidInputError(
+        option, expected="a writable file", found=exc.strerror or type(exc).__name__,
+        source=path), path=path)
 
 
 def positive(text: str) -> int:

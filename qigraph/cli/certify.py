@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InvalidInputError
-from . import EXIT_NO, EXIT_OK, report_error
+from . import EXIT_NO, EXIT_OK, report_error, report_unwritable
 
 __all__ = ["add_parser"]
 
@@ -36,9 +36,7 @@ def _certify(args: argparse.Namespace) -> int:
     try:
         write_certificate(cert, args.out)
     except OSError as exc:
-        return report_error(InvalidInputError(
-            "--out", expected="a writable file", found=exc.strerror or type(exc).__name__,
-            source=args.out), path=args.out)
+        return report_unwritable(exc, option="--out", path=args.out)
     if cert["qi"]:
         print(f"{args.file}: QI; certificate {args.out}: {len(cert['markov_patterns'])} Markov "
               f"patterns and {cert['inequalities']} inequalities of Theorem 1 to recheck")

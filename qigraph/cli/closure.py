@@ -12,7 +12,7 @@ import argparse
 
 from ..errors import InvalidInputError
 from ..report import plural
-from . import EXIT_OK, report_error
+from . import EXIT_OK, report_error, report_unwritable
 
 __all__ = ["add_parser"]
 
@@ -52,9 +52,7 @@ def _closure(args: argparse.Namespace) -> int:
     try:
         dump(out, args.out)
     except OSError as exc:
-        return report_error(InvalidInputError(
-            "--out", expected="a writable file", found=exc.strerror or type(exc).__name__,
-            source=args.out), path=args.out)
+        return report_unwritable(exc, option="--out", path=args.out)
     before, after = int(problem.structure.stacked().sum()), int(structure.stacked().sum())
     changed = problem.structure.stacked() ^ structure.stacked()
     m, p = structure.inputs, structure.outputs
