@@ -8,28 +8,17 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from qigraph.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+from .cli import ROOT, at_root, run  # noqa: F401 (at_root: autouse)
+
 EXAMPLE_1 = "examples/paper-example-1.toml"
 FORGETTING = "examples/not-qi-forgetting.toml"
 CANCELLATION = "examples/cancellation.toml"
 JSON_KEYS = {"file", "qi", "method", "arithmetic", "inequalities", "violations"}
-
-
-@pytest.fixture(autouse=True)
-def _at_root(monkeypatch):
-    monkeypatch.chdir(ROOT)
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_qi_file_exits_0_and_lists_theorem_1(capsys):

@@ -5,10 +5,8 @@ grouping counts are right, and the closure's additions are listed."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 
 import qigraph as qg
@@ -17,16 +15,11 @@ from qigraph.explain import Chain, explain
 from qigraph.graph import time_expanded_graph
 
 from . import definition
+from .cli import ROOT, at_root  # noqa: F401 (at_root: autouse)
 from .strategies import cases, examples
 
-ROOT = Path(__file__).resolve().parents[1]
 FORGETTING = "examples/not-qi-forgetting.toml"
 EXAMPLE_1 = "examples/paper-example-1.toml"
-
-
-@pytest.fixture(autouse=True)
-def _at_root(monkeypatch):
-    monkeypatch.chdir(ROOT)
 
 
 @settings(max_examples=examples(40))

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 from fractions import Fraction
-from pathlib import Path
 
 import cvxpy as cp
 import numpy as np
@@ -15,20 +14,10 @@ import pytest
 import qigraph as qg
 from qigraph.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+from .cli import ROOT, at_root, run  # noqa: F401 (at_root: autouse)
+
 CHAIN = "examples/synthesis-chain.toml"
 NOT_QI = "examples/synthesis-not-qi.toml"
-
-
-@pytest.fixture(autouse=True)
-def _at_root(monkeypatch):
-    monkeypatch.chdir(ROOT)
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_solve_text_report(capsys):
