@@ -252,3 +252,22 @@ def test_closure_cli_names_its_arithmetic(tmp_path, capsys, arithmetic, says):
     assert main(["closure", str(source), "--arithmetic", arithmetic,
                  "--out", str(tmp_path / "o.toml")]) == 0
     assert says in capsys.readouterr().out
+
+
+def test_closure_cli_maximum_writes_a_qi_substructure_with_the_most_entries(tmp_path, capsys):
+    """``--subset --maximum``: QI by Definition 2, inside S, and no QI sub-structure found
+    by brute force has more entries; ``--maximum`` alone and large structures exit 2."""
+    out = tmp_path / "max.toml"
+    assert main(["closure", str(FORGETTING), "--subset", "--maximum", "--out", str(out)]) == 0
+    assert "a maximum (most entries) QI sub-structure, 1 entry removed" in capsys.readouterr().out
+    original, written = qg.load(FORGETTING), qg.load(out)
+    assert written.structure.issubset(original.structure)
+    assert definition.is_qi(written.plant, written.structure)
+    S = original.structure.stacked()
+    kept = int(written.structure.stacked().sum())
+    assert kept == int(S.sum()) - 1 and not definition.is_qi(original.plant, original.structure)
+    assert main(["closure", str(FORGETTING), "--maximum", "--out", str(out)]) == 2
+    assert "--maximum: expected --subset with it" in capsys.readouterr().err
+    large = ROOT / "examples/synthesis-chain.toml"
+    assert main(["closure", str(large), "--subset", "--maximum", "--out", str(out)]) == 2
+    assert f"expected at most {MAXIMUM_SUBSET_ENTRIES} entries" in capsys.readouterr().err

@@ -1,7 +1,8 @@
-"""``qigraph closure FILE [--subset] --out FILE``: write the nearest QI structure.
+"""``qigraph closure FILE [--subset [--maximum]] --out FILE``: write the nearest QI structure.
 
 Without ``--subset``, the QI closure (the smallest QI structure containing S); with it,
-a maximal QI sub-structure (maximal, not necessarily maximum).  The output is a problem
+a maximal QI sub-structure (maximal, not necessarily maximum); with ``--maximum`` too, a
+QI sub-structure with the most entries, by exact search (small structures only).  The output is a problem
 file with the same plant (and ``[control]`` section, if any), TOML or JSON by its
 extension.  Exits 0 when written, 2 on bad input.
 """
@@ -31,6 +32,9 @@ def add_parser(sub) -> None:
     cmd.add_argument("file", metavar="FILE", help="problem file (TOML or JSON)")
     cmd.add_argument("--subset", action="store_true",
                      help="a maximal QI sub-structure instead of the closure")
+    cmd.add_argument("--maximum", action="store_true",
+                     help="with --subset: a QI sub-structure with the most entries, by exact "
+                          "search (structures of at most 18 entries)")
     cmd.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
     cmd.add_argument("--out", required=True, metavar="FILE",
                      help="problem file to write (.json for JSON, else TOML)")
@@ -39,12 +43,15 @@ def add_parser(sub) -> None:
 
 def _closure(args: argparse.Namespace) -> int:
     from ..io import Problem, dump, load
-    from ..nearest import closure, maximal_subset
+    from ..nearest import closure, maximal_subset, maximum_subset
     from ..plant import NUMERIC_RTOL
 
+    if args.maximum and not args.subset:
+        return report_error(InvalidInputError("--maximum", expected="--subset with it",
+                                              found="--maximum alone"), path=args.file)
     try:
         problem = load(args.file)
-        build = maximal_subset if args.subset else closure
+        build = (maximum_subset if args.maximum else maximal_subset) if args.subset else closure
         structure = build(problem.plant, problem.structure, arithmetic=args.arithmetic)
         out = Problem(problem.plant, structure, control=problem.control)
     except InvalidInputError as exc:
@@ -61,7 +68,8 @@ def _closure(args: argparse.Namespace) -> int:
     how = {"exact": "", "structural": " (structural arithmetic: QI for every plant with "
            "this graph)", "numeric": f" (numeric arithmetic, rtol {NUMERIC_RTOL:g})"}
     if args.subset:
-        what = (f"a maximal QI sub-structure{how[args.arithmetic]}, "
+        kind = "maximum (most entries)" if args.maximum else "maximal"
+        what = (f"a {kind} QI sub-structure{how[args.arithmetic]}, "
                 f"{plural(before - after, 'entry', 'entries')} removed")
     else:
         what = (f"the QI closure{how[args.arithmetic]}, "
