@@ -240,3 +240,18 @@ def test_bad_control_exits_2_with_one_line(capsys, tmp_path, text, message):
     code, out, err = run(capsys, "solve", str(path))
     assert code == 2 and out == ""
     assert err == f"qigraph: error: {path}: {message}\n"
+
+
+def test_the_text_says_whether_every_constraint_holds_in_closed_loop():
+    """The closed-loop verdict follows the simulated worst slack and FEASIBILITY_TOL."""
+    import dataclasses
+
+    from qigraph.cli.solve import _text
+    from qigraph.synthesis import FEASIBILITY_TOL
+
+    problem = qg.load(CHAIN)
+    result = qg.solve(problem, samples=10, rng=0, all_vertices=False)
+    assert "every constraint holds (tolerance 1e-06)" in _text(CHAIN, problem, result)
+    worse = dataclasses.replace(result, slack=dataclasses.replace(
+        result.slack, worst=-10 * FEASIBILITY_TOL))
+    assert "a constraint is VIOLATED (tolerance 1e-06)" in _text(CHAIN, problem, worse)

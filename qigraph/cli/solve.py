@@ -128,6 +128,8 @@ def _solver_output_to_stderr():
 
 
 def _text(path: str, problem, result) -> str:
+    from ..synthesis import FEASIBILITY_TOL
+
     N = result.structure.horizon
     m, p = problem.plant.m, problem.plant.p
     if not result.solved:
@@ -160,8 +162,10 @@ def _text(path: str, problem, result) -> str:
     over = f"{plural(sl.samples, 'sampled sequence', 'sampled sequences')} (seed {sl.seed})"
     if sl.vertices:
         over += f" and all {sl.vertices} vertices of W^{N}"
+    holds = ("every constraint holds" if sl.worst >= -FEASIBILITY_TOL
+             else "a constraint is VIOLATED") + f" (tolerance {FEASIBILITY_TOL:g})"
     lines.append(f"  worst slack: {result.margin:.3g} programmed, {sl.worst:.3g} in closed loop "
-                 f"over {over}")
+                 f"over {over}: {holds}")
     tol = f"tolerance {result.sparsity_tolerance:g} relative"
     verdict = "ok" if result.sparsity_ok else "EXCEEDED"
     name = {"closure": "the closure", "subset": "the sub-structure"}.get(result.relaxation, "S")
