@@ -19,6 +19,7 @@ import numpy as np
 
 from . import classes
 from .errors import InvalidInputError, require_keys, require_table
+from .limits import read_text
 from .plant import Plant, require_compatible
 from .rational import exponent_ok, format_rational
 from .structure import InformationStructure
@@ -94,15 +95,7 @@ def load(path: str | Path) -> Problem:
         Naming the file, the key, what was expected and what was found.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        found = exc.strerror or type(exc).__name__
-        raise InvalidInputError("file", expected="a readable file", found=found,
-                                source=str(path)) from None
-    except UnicodeDecodeError:
-        raise InvalidInputError("file", expected="UTF-8 text", found="undecodable bytes",
-                                source=str(path)) from None
+    text = read_text(path)
     fmt = "json" if path.suffix.lower() == ".json" else "toml"
     return loads(text, format=fmt, source=str(path))
 

@@ -32,6 +32,7 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 from .io import loads
+from .limits import read_text
 
 __all__ = ["VerifyResult", "verify", "MAX_EXPONENT"]
 
@@ -143,15 +144,7 @@ class _FloatText(str):
 
 
 def _read(path: Path) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InvalidInputError("file", expected="a readable file",
-                                found=exc.strerror or type(exc).__name__,
-                                source=str(path)) from None
-    except UnicodeDecodeError:
-        raise InvalidInputError("file", expected="UTF-8 text", found="undecodable bytes",
-                                source=str(path)) from None
+    text = read_text(path)  # the file reader, shared with the checker
     try:
         return json.loads(text, parse_float=_FloatText, parse_constant=_bad_constant,
                           object_pairs_hook=_unique_keys)

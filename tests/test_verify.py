@@ -298,7 +298,8 @@ def test_cli_exit_codes_and_messages(tmp_path, capsys):
 
 
 def test_the_verifier_imports_nothing_of_the_checker():
-    """verifier.py imports only the standard library, qigraph.errors and the file reader."""
+    """verifier.py imports only the standard library, qigraph.errors and the file reader
+    (qigraph.io, and qigraph.limits for the bounded read)."""
     tree = ast.parse((ROOT / "qigraph" / "verifier.py").read_text())
     imported = set()
     for node in ast.walk(tree):
@@ -307,7 +308,7 @@ def test_the_verifier_imports_nothing_of_the_checker():
         elif isinstance(node, ast.Import):
             imported.update(alias.name for alias in node.names)
     assert imported <= {"__future__", "json", "math", "operator", "dataclasses", "fractions",
-                        "pathlib", "re", ".errors", ".io"}, imported
+                        "pathlib", "re", ".errors", ".io", ".limits"}, imported
     attributes = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)}
     assert not attributes & {"markov_pattern", "markov_patterns", "stacked_cb",
                              "stacked_cb_pattern", "blocks", "block", "nonzero_blocks"}

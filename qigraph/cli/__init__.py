@@ -4,6 +4,11 @@ error line.
 Exit codes (DESIGN.md): 0 success (every file QI, a certificate valid, a problem solved),
 1 a negative answer (not QI, a certificate invalid, a problem refused), 2 bad input: one
 line on standard error names the file, the key, expected and found; never a traceback.
+3 an internal error: anything unexpected (a bug, memory exhausted) is its own status,
+never 1, so that a script never reads a crash as a verdict; one line on standard error
+names the file, says "internal error" and gives the exception, and a command over
+several files goes on with the next one.  When files end differently, the status is the
+largest: 3 over 2 over 1 over 0.
 """
 
 from __future__ import annotations
@@ -16,12 +21,13 @@ from collections.abc import Sequence
 
 from ..errors import InvalidInputError
 
-__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_NO", "EXIT_OK", "main",
-           "positive", "report_error",
+__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL", "EXIT_NO",
+           "EXIT_OK", "main", "positive", "report_error", "report_internal",
            "report_unwritable"]
 
-EXIT_OK, EXIT_NO, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_NO, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 128 + 13
+EXIT_INTERRUPTED = 128 + 2
 
 COMMANDS = ("check", "certify", "verify", "explain", "closure", "solve")
 """The submodules of :mod:`qigraph.cli`, one per command, in the order ``--help`` lists them.
@@ -48,7 +54,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+    except KeyboardInterrupt:
+        print("qigraph: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # noqa: BLE001 - a crash must never read as a verdict
+        path = getattr(args, "file", None) or getattr(args, "certificate", None) or \
+            " ".join(getattr(args, "files", None) or ()) or args.command
+        return report_internal(exc, path=path)
     return status
+
+
+def report_internal(exc: BaseException, *, path: str) -> int:
+    """Print the one line for an unexpected exception while working on ``path`` and
+    return :data:`EXIT_INTERNAL`."""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    if len(text) > 200:
+        text = text[:160] + f"... ({len(text)} characters)"
+    name = type(exc).__name__
+    print(f"qigraph: internal error: {path}: {name}" + (f": {text}" if text else "")
+          + " (please report it; this is not a verdict)", file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 def report_error(exc: InvalidInputError, *, path: str) -> int:

@@ -10,7 +10,7 @@ import json
 
 from ..errors import InvalidInputError
 from ..report import plural
-from . import EXIT_NO, EXIT_OK, positive, report_error
+from . import EXIT_NO, EXIT_OK, positive, report_error, report_internal
 
 __all__ = ["add_parser"]
 
@@ -72,15 +72,17 @@ def _check(args: argparse.Namespace) -> int:
             report = check(problem.plant, problem.structure, method=args.method,
                            arithmetic=args.arithmetic, max_violations=args.max_violations,
                            **options)
+            text = (json.dumps({"file": path, **report.to_dict()}) if args.format == "json"
+                    else _text(path, problem, report, arithmetic=args.arithmetic))
         except InvalidInputError as exc:
-            status = report_error(exc, path=path)
+            status = max(status, report_error(exc, path=path))
             continue
-        if not report.qi and status == EXIT_OK:
-            status = EXIT_NO
-        if args.format == "json":
-            print(json.dumps({"file": path, **report.to_dict()}))
-        else:
-            print(_text(path, problem, report, arithmetic=args.arithmetic))
+        except Exception as exc:  # noqa: BLE001 - its own status; the next file is checked
+            status = max(status, report_internal(exc, path=path))
+            continue
+        if not report.qi:
+            status = max(status, EXIT_NO)
+        print(text, flush=True)
     return status
 
 

@@ -1,0 +1,96 @@
+r"""The documented limits on what qigraph reads and computes, in one place.
+
+Every limit here is enforced at the boundary (the file reader, the builders, the
+command line), with an :class:`~qigraph.errors.InvalidInputError` that names the key,
+the limit and what was found; inside the library the validated objects are trusted.
+``docs/reliability.rst`` lists them with their reasons.
+
+Examples
+--------
+>>> from io import BytesIO
+>>> read_bounded(BytesIO(b"x" * 10), limit=8, source="big.toml")
+Traceback (most recent call last):
+    ...
+qigraph.errors.InvalidInputError: big.toml: file: expected at most 8 bytes (qigraph.limits.MAX_INPUT_BYTES), found more
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import InvalidInputError
+
+__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "read_bounded",
+           "read_text"]
+
+MAX_INPUT_BYTES = 512 * 2 ** 20
+"""The largest problem or certificate file read, in bytes (512 MiB).  A stream such as
+``/dev/zero`` is refused after this many bytes, in well under a second, instead of
+growing until memory runs out.  A 3,000 x 3,000 plant matrix of 12-character decimals
+takes about 110 MB."""
+
+MAX_HORIZON = 10 ** 6
+"""The largest horizon :math:`N` accepted anywhere (files and builders)."""
+
+MAX_STACKED_ENTRIES = 2 ** 36
+r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S` (8 GiB
+of bits): a structure beyond it is refused before anything is allocated."""
+
+_CHUNK = 1 << 20
+
+
+def read_bounded(stream, *, limit: int = MAX_INPUT_BYTES, source: str | None = None) -> bytes:
+    """Read a binary stream to its end, refusing it once it passes ``limit`` bytes.
+
+    Raises
+    ------
+    InvalidInputError
+        ``file: expected at most LIMIT bytes``, naming ``source``.
+    """
+    parts, size = [], 0
+    while True:
+        chunk = stream.read(min(_CHUNK, limit + 1 - size))
+        if not chunk:
+            return b"".join(parts)
+        parts.append(chunk)
+        size += len(chunk)
+        if size > limit:
+            raise InvalidInputError("file", expected=f"at most {limit} bytes "
+                                    "(qigraph.limits.MAX_INPUT_BYTES)", found="more",
+                                    source=source)
+
+
+def read_text(path: str | os.PathLike, *, limit: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of the file at ``path``, read within ``limit`` bytes.
+
+    Raises
+    ------
+    InvalidInputError
+        For a file that cannot be opened, is a directory, is too large or is not UTF-8,
+        naming the file.
+
+    Examples
+    --------
+    >>> read_text("examples/paper-example-1.toml").startswith("#")
+    True
+    >>> read_text("no/such/file.toml")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: no/such/file.toml: file: expected a readable file, found No such file or directory
+    """
+    source = str(path)
+    try:
+        with open(Path(path), "rb") as stream:
+            data = read_bounded(stream, limit=limit, source=source)
+    except OSError as exc:
+        found = exc.strerror or type(exc).__name__
+        raise InvalidInputError("file", expected="a readable file", found=found,
+                                source=source) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError("file", expected="UTF-8 text",
+                                found=f"undecodable bytes at byte {exc.start}",
+                                source=source) from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")  # universal newlines, as open()
