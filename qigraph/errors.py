@@ -10,7 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-__all__ = ["QIGraphError", "InvalidInputError", "require_keys", "require_table"]
+__all__ = ["MAX_FOUND", "QIGraphError", "InvalidInputError", "require_keys", "require_table"]
+
+
+MAX_FOUND = 160
+"""What an error message shows of the input found, in characters: longer texts (a
+matrix's row lengths, a value of thousands of digits) are cut there, with their length."""
 
 
 class QIGraphError(Exception):
@@ -39,9 +44,13 @@ class InvalidInputError(QIGraphError, ValueError):
     'ex.toml: plant.B: expected 3 rows, found 2 rows'
     >>> isinstance(err, ValueError)
     True
+    >>> len(str(InvalidInputError("A", expected="x", found="9" * 5000)))
+    162
     """
 
     def __init__(self, key: str, *, expected: str, found: str, source: str | None = None):
+        if len(found) > MAX_FOUND:
+            found = f"{found[:MAX_FOUND - 40]}... ({len(found)} characters)"
         self.key = key
         self.expected = expected
         self.found = found

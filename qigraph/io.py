@@ -1,30 +1,33 @@
 """Problem files (TOML or JSON, one tree) and the :class:`Problem` they describe.
 
-Files are read exactly as written: a float literal such as ``0.1`` is parsed straight
-to ``Fraction(1, 10)`` (tomllib and json call a ``parse_float`` hook with the literal's
-text), strings such as ``"1/3"`` are exact rationals, and nothing passes through a
-binary float.  See ``docs/file-format.rst`` for the format.
+Files are read exactly as written: a float literal such as ``0.1`` is kept as its text
+(tomllib and json call a ``parse_float`` hook with it; :class:`~qigraph.rational.FloatText`)
+and read as ``Fraction(1, 10)``, strings such as ``"1/3"`` are exact rationals, and
+nothing passes through a binary float (:mod:`qigraph.rational` holds the number policy).
+Integer fields (horizons, indices, delays, the 0/1 entries of binary matrices) take
+integer literals only: ``horizon = 2.0`` and ``S = [[1.0]]`` are refused.  See ``docs/file-format.rst`` for the format.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
+import secrets
 import sys
 import tomllib
-from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
 from . import classes
 from .errors import InvalidInputError, require_keys, require_table
-from .limits import read_text
+from .limits import check_horizon, check_stacked, read_text
 from .plant import Plant, require_compatible
-from .rational import exponent_ok, format_rational
+from .rational import FloatText, format_rational, show
 from .structure import InformationStructure
 
-__all__ = ["Problem", "load", "loads", "dump"]
+__all__ = ["Problem", "load", "loads", "dump", "toml_loads"]
 
 STRUCTURE_TYPES = {
     "blocks": ("blocks",),
@@ -133,56 +136,175 @@ def dump(problem: Problem, path: str | Path) -> None:
 
 # -- parsing -----------------------------------------------------------------------------
 
-def _exact_float(text: str):
-    """The exact value of a float literal (also beyond the float range, such as ``1e400``);
-    ``inf`` and ``nan`` stay floats, and a literal with a huge exponent stays text, to be
-    rejected with its key where they are used."""
-    if not exponent_ok(text):
-        return text
-    try:
-        return Fraction(text)
-    except ValueError:
-        return float(text)
-
-
 def _unique_keys(pairs: list) -> dict:
-    """A JSON object, refusing a repeated key (which would hide one of its values)."""
+    """A JSON object, refusing a repeated key (which would hide one of its values): the
+    key is marked, and :func:`_parse` names it with its full path."""
     out = {}
     for key, value in pairs:
         if key in out:
-            raise InvalidInputError(key, expected="each key once in its object",
-                                    found="the key again")
+            out[key] = _Repeated(key)
+            continue
         out[key] = value
     return out
 
 
+class _Repeated:
+    """The value of a key given twice in one JSON object."""
+
+    __slots__ = ("key",)
+
+    def __init__(self, key: str):
+        self.key = key
+
+
+def _repeated_path(tree, where: str = "") -> str | None:
+    """The dotted path of the first repeated key in a JSON tree, or None."""
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            path = f"{where}.{key}" if where else key
+            if isinstance(value, _Repeated):
+                return path
+            found = _repeated_path(value, path)
+            if found:
+                return found
+    elif isinstance(tree, list):
+        for i, value in enumerate(tree):
+            if isinstance(value, dict | list):
+                found = _repeated_path(value, f"{where}[{i}]")
+                if found:
+                    return found
+    return None
+
+
 def _parse(text: str, *, format: str) -> dict:
+    if not isinstance(text, str):
+        found = type(text).__name__ + (" (decode it to str first)"
+                                       if isinstance(text, bytes | bytearray) else "")
+        raise InvalidInputError("text", expected="a str", found=found)
     if format == "json":
         try:
-            tree = json.loads(text, parse_float=_exact_float, parse_constant=float,
+            tree = json.loads(text, parse_float=FloatText, parse_constant=FloatText,
                               object_pairs_hook=_unique_keys)
         except json.JSONDecodeError as exc:
             raise InvalidInputError("file", expected="valid JSON",
                                     found=f"{exc.msg} at line {exc.lineno} column {exc.colno}"
                                     ) from None
-        except InvalidInputError:
-            raise
         except (ValueError, RecursionError) as exc:  # a 5000-digit integer; deep nesting
             raise InvalidInputError("file", expected="valid JSON of readable size",
                                     found=_beyond(exc)) from None
+        if "\"" in text and _repeated_path(tree) is not None:
+            raise InvalidInputError(_repeated_path(tree), expected="each key once in its "
+                                    "object", found="the key again")
     elif format == "toml":
         try:
-            tree = tomllib.loads(text, parse_float=_exact_float)
+            tree = toml_loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise InvalidInputError("file", expected="valid TOML", found=str(exc)) from None
         except (ValueError, RecursionError) as exc:
             raise InvalidInputError("file", expected="valid TOML of readable size",
                                     found=_beyond(exc)) from None
     else:
-        raise InvalidInputError("format", expected="toml or json", found=repr(format))
+        raise InvalidInputError("format", expected="toml or json", found=show(format))
     if not isinstance(tree, dict):
         raise InvalidInputError("file", expected="a table at the top level",
                                 found=type(tree).__name__)
+    return tree
+
+
+def toml_loads(text: str) -> dict:
+    """Parse TOML with float literals kept as :class:`~qigraph.rational.FloatText`,
+    in time linear in the size of large numeric arrays.
+
+    tomllib takes about 2 us per value, so a 3,000 x 3,000 matrix would take 20 s.  A
+    top-level ``key = [...]`` whose text holds only numbers, brackets, commas and
+    white space (the way matrices are written) is read instead by the JSON parser,
+    after the two spellings TOML allows there and JSON does not (a trailing comma, a
+    leading ``+``) are rewritten; every number JSON reads there, TOML reads the same.
+    Any other array, or one the JSON parser refuses, is left to tomllib, so errors are
+    tomllib's.
+
+    Examples
+    --------
+    >>> toml_loads('A = [[1, 2.5], [+3, 4,],]')
+    {'A': [[1, 2.5], [3, 4]]}
+    """
+    if len(text) < _FAST_TOML_BYTES:
+        return tomllib.loads(text, parse_float=FloatText)
+    nonce = f"\ue000qigraph-{secrets.token_hex(8)}-"
+    arrays: dict[str, list] = {}
+    parts, pos = [], 0
+    for start, end in _numeric_arrays(text):
+        body = _TRAILING_COMMA.sub("]", _LEADING_PLUS.sub("", text[start:end]))
+        try:
+            value = json.loads(body, parse_float=FloatText)
+        except (ValueError, RecursionError):
+            continue
+        token = f"{nonce}{len(arrays)}"
+        arrays[token] = value
+        parts += [text[pos:start], json.dumps(token), "\n" * text.count("\n", start, end)]
+        pos = end
+    if not arrays:
+        return tomllib.loads(text, parse_float=FloatText)
+    parts.append(text[pos:])
+    return _substitute(tomllib.loads("".join(parts), parse_float=FloatText), arrays)
+
+
+_FAST_TOML_BYTES = 1 << 16
+"""TOML texts at least this long look for large numeric arrays to read fast."""
+
+_KEY = r"""(?:[A-Za-z0-9_-]+|"(?:[^"\\\n]|\\.)*"|'[^'\n]*')"""
+_SCAN = re.compile(
+    rf"(?P<kv>^[ \t]*{_KEY}(?:[ \t]*\.[ \t]*{_KEY})*[ \t]*=[ \t]*(?=\[))|"
+    r'''(?P<quote>"""|\'\'\'|"|')|(?P<comment>\#)''', re.MULTILINE)
+_STRING_END = {'"""': re.compile(r'(?:[^\\]|\\.)*?"""(?!")', re.DOTALL),
+               "'''": re.compile(r"(?:.)*?'''(?!')", re.DOTALL),
+               '"': re.compile(r'(?:[^"\\\n]|\\.)*"'),
+               "'": re.compile(r"[^'\n]*'")}
+_NUMERIC_RUN = re.compile(r"[\[\]0-9eE.+\-,\s]*")
+_BRACKET = re.compile(r"[\[\]]")
+_TRAILING_COMMA = re.compile(r",\s*\]")
+_LEADING_PLUS = re.compile(r"(?<=[\[,\s])\+")
+
+
+def _numeric_arrays(text: str):
+    """Spans ``(start, end)`` of the top-level array values made only of numbers."""
+    pos = 0
+    while True:
+        m = _SCAN.search(text, pos)
+        if m is None:
+            return
+        if m["quote"]:
+            end = _STRING_END[m["quote"]].match(text, m.end())
+            if end is None:
+                return  # an unterminated string: tomllib says so
+            pos = end.end()
+        elif m["comment"]:
+            newline = text.find("\n", m.end())
+            if newline < 0:
+                return
+            pos = newline
+        else:
+            start = m.end()
+            run = _NUMERIC_RUN.match(text, start)
+            depth, end = 0, None
+            for b in _BRACKET.finditer(text, start, run.end()):
+                depth += 1 if b.group() == "[" else -1
+                if depth == 0:
+                    end = b.end()
+                    break
+            if end is None or end - start < _FAST_TOML_BYTES // 4:
+                pos = start + 1
+                continue
+            yield start, end
+            pos = end
+
+
+def _substitute(tree, arrays: dict):
+    if isinstance(tree, dict):
+        return {k: arrays[v] if isinstance(v, str) and v in arrays else _substitute(v, arrays)
+                for k, v in tree.items()}
+    if isinstance(tree, list) and tree and isinstance(tree[0], dict):
+        return [_substitute(v, arrays) for v in tree]
     return tree
 
 
@@ -218,16 +340,15 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
     kind = tree.get("type")
     if not isinstance(kind, str) or kind not in STRUCTURE_TYPES:
         raise InvalidInputError("structure.type", expected="one of " + ", ".join(STRUCTURE_TYPES),
-                                found=_show(kind) if kind is not None else "no type")
+                                found=show(kind) if kind is not None else "no type")
     fields = STRUCTURE_TYPES[kind]
     if kind == "events":
         require_keys(tree, "structure", required=("type", "horizon"), optional=fields)
     else:
         require_keys(tree, "structure", required=("type", "horizon", *fields), optional=())
-    N = tree["horizon"]
-    if isinstance(N, bool) or not isinstance(N, int) or N < 1:
-        raise InvalidInputError("structure.horizon", expected="an integer >= 1", found=_show(N))
     m, p = plant.m, plant.p
+    N = check_horizon(tree["horizon"], key="structure.horizon")
+    check_stacked(inputs=m, outputs=p, horizon=N, key="structure.horizon")
     shape = f"shape ({m}, {p}) (inputs x outputs of the plant)"
     try:
         if kind == "blocks":
@@ -257,10 +378,6 @@ def _structure(tree: dict, plant: Plant) -> InformationStructure:
         return classes.time_varying_delays(mats, horizon=N)
     except InvalidInputError as exc:
         raise exc.within(prefix="structure") from None
-    except MemoryError:
-        raise InvalidInputError(
-            "structure.horizon", expected="a horizon whose stacked S fits in memory",
-            found=f"{N} (S would be {m * (N + 1)} x {p * (N + 1)})") from None
 
 
 def _blocks(items, *, m: int, p: int, N: int) -> dict:
@@ -275,13 +392,13 @@ def _blocks(items, *, m: int, p: int, N: int) -> dict:
         k, j = item["k"], item["j"]
         for name, value in (("k", k), ("j", j)):
             if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=_show(value))
+                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=show(value))
         if j > k:
             raise InvalidInputError(f"{key}", expected="j <= k (causality)",
-                                    found=f"k = {k}, j = {j}")
+                                    found=f"k = {show(k)}, j = {show(j)}")
         if not (0 <= j and k <= N - 1):
             raise InvalidInputError(f"{key}", expected=f"0 <= j <= k <= {N - 1} (horizon {N})",
-                                    found=f"k = {k}, j = {j}")
+                                    found=f"k = {show(k)}, j = {show(j)}")
         if (k, j) in out:
             raise InvalidInputError(f"{key}", expected="each block (k, j) listed once",
                                     found=f"block ({k}, {j}) again")
@@ -310,7 +427,7 @@ def _binary(value, key: str, *, shape: tuple[int, int], expected: str) -> np.nda
     for i, row in enumerate(value):
         for j, x in enumerate(row):
             if isinstance(x, bool) or x not in (0, 1) or isinstance(x, float):
-                raise InvalidInputError(f"{key}[{i}][{j}]", expected="0 or 1", found=_show(x))
+                raise InvalidInputError(f"{key}[{i}][{j}]", expected="0 or 1", found=show(x))
     return np.array(value, dtype=int) == 1
 
 
@@ -324,12 +441,6 @@ def _check_delay_shape(value, key: str, *, m: int, p: int) -> None:
 
 
 
-
-
-def _show(x) -> str:
-    if isinstance(x, Fraction):
-        return str(x)
-    return repr(x)
 
 
 # -- writing -----------------------------------------------------------------------------

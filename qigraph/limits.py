@@ -16,13 +16,14 @@ qigraph.errors.InvalidInputError: big.toml: file: expected at most 8 bytes (qigr
 
 from __future__ import annotations
 
+import numbers
 import os
 from pathlib import Path
 
 from .errors import InvalidInputError
 
-__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "read_bounded",
-           "read_text"]
+__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "MAX_SAMPLES",
+           "check_count", "check_horizon", "check_stacked", "read_bounded", "read_text"]
 
 MAX_INPUT_BYTES = 512 * 2 ** 20
 """The largest problem or certificate file read, in bytes (512 MiB).  A stream such as
@@ -33,11 +34,76 @@ takes about 110 MB."""
 MAX_HORIZON = 10 ** 6
 """The largest horizon :math:`N` accepted anywhere (files and builders)."""
 
-MAX_STACKED_ENTRIES = 2 ** 36
-r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S` (8 GiB
-of bits): a structure beyond it is refused before anything is allocated."""
+MAX_STACKED_ENTRIES = 2 ** 32
+r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S`
+(:math:`2^{32}`, 4 GiB as booleans): a structure beyond it is refused before anything is
+allocated."""
+
+MAX_SAMPLES = 100_000
+r"""The most pairs :math:`\mathbf L, \mathbf L'` the ``sampling`` method draws: one
+already misses a structure that is not QI with probability at most :math:`2^{-31}`."""
 
 _CHUNK = 1 << 20
+
+
+def check_count(value, *, key: str, minimum: int = 0, maximum: int | None = None,
+                cap: str | None = None) -> int:
+    """``value`` as an int if it is an integer (not a bool) in ``minimum..maximum``.
+
+    ``cap`` names the limit's constant in the message.
+
+    Examples
+    --------
+    >>> check_count(3, key="samples", minimum=1)
+    3
+    >>> check_count(2.5, key="samples", minimum=1)
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: samples: expected an integer >= 1, found 2.5
+    """
+    from .rational import show
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidInputError(key, expected=f"an integer >= {minimum}", found=show(value))
+    if value < minimum:
+        raise InvalidInputError(key, expected=f"an integer >= {minimum}", found=show(value))
+    if maximum is not None and value > maximum:
+        limit = f" ({cap})" if cap else ""
+        raise InvalidInputError(key, expected=f"an integer <= {maximum}{limit}",
+                                found=show(value))
+    return int(value)
+
+
+def check_horizon(horizon, *, key: str = "horizon") -> int:
+    """The horizon :math:`N` as an int in ``1..MAX_HORIZON``.
+
+    Examples
+    --------
+    >>> check_horizon(10 ** 30)
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: horizon: expected an integer <= 1000000 (qigraph.limits.MAX_HORIZON), found 1000000000000000000000000000000
+    """
+    return check_count(horizon, key=key, minimum=1, maximum=MAX_HORIZON,
+                       cap="qigraph.limits.MAX_HORIZON")
+
+
+def check_stacked(*, inputs: int, outputs: int, horizon: int, key: str = "horizon") -> None:
+    r"""Refuse sizes whose stacked :math:`\mathbf S` exceeds :data:`MAX_STACKED_ENTRIES`.
+
+    Examples
+    --------
+    >>> check_stacked(inputs=1, outputs=1, horizon=10 ** 5)
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: horizon: expected a horizon whose stacked S has at most 4294967296 entries (qigraph.limits.MAX_STACKED_ENTRIES), found 100000 (S would be 100001 x 100001)
+    """
+    rows, cols = inputs * (horizon + 1), outputs * (horizon + 1)
+    if rows * cols > MAX_STACKED_ENTRIES:
+        raise InvalidInputError(
+            key, expected=f"a horizon whose stacked S has at most {MAX_STACKED_ENTRIES} "
+            "entries (qigraph.limits.MAX_STACKED_ENTRIES)",
+            found=f"{horizon} (S would be {rows} x {cols})")
 
 
 def read_bounded(stream, *, limit: int = MAX_INPUT_BYTES, source: str | None = None) -> bytes:

@@ -27,10 +27,12 @@ import numpy as np
 
 from . import binary
 from .errors import InvalidInputError
-from .rational import as_rational_matrix
+from .limits import check_count, check_horizon
+from .rational import RationalMatrix, show
 from .structure import InformationStructure
 
-__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "require_compatible", "require_signals"]
+__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "check_rtol", "require_compatible",
+           "require_signals"]
 
 ARITHMETICS = ("exact", "structural", "numeric")
 """The arithmetics in which Markov patterns can be computed."""
@@ -84,30 +86,54 @@ class Plant:
     """
 
     def __init__(self, A, B, C=None, *, D=None, H=None):
-        self.A = as_rational_matrix(A, key="A")
-        n = self.A.shape[0]
-        if self.A.shape != (n, n):
-            raise InvalidInputError("A", expected="a square matrix", found=f"shape {self.A.shape}")
+        A = RationalMatrix.of(A, key="A")
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise InvalidInputError("A", expected="a square matrix", found=f"shape {A.shape}")
         if n == 0:
             raise InvalidInputError("A", expected="at least one state", found="an empty matrix")
-        self.B = as_rational_matrix(B, key="B", shape=(n, None))
-        if self.B.shape[1] == 0:
+        B = RationalMatrix.of(B, key="B", shape=(n, None))
+        if B.shape[1] == 0:
             raise InvalidInputError("B", expected="at least one input", found="0 columns")
-        self.C = _identity(n) if C is None else as_rational_matrix(C, key="C", shape=(None, n))
-        if self.C.shape[0] == 0:
+        C = RationalMatrix.identity(n) if C is None else RationalMatrix.of(C, key="C",
+                                                                           shape=(None, n))
+        if C.shape[0] == 0:
             raise InvalidInputError("C", expected="at least one output", found="0 rows")
-        self.D = _identity(n) if D is None else as_rational_matrix(D, key="D", shape=(n, None))
-        nw = self.D.shape[1]
-        p = self.C.shape[0]
-        if H is None:
-            H = np.full((p, nw), Fraction(0), dtype=object)
-        self.H = as_rational_matrix(H, key="H", shape=(p, nw))
+        D = RationalMatrix.identity(n) if D is None else RationalMatrix.of(D, key="D",
+                                                                           shape=(n, None))
+        nw, p = D.shape[1], C.shape[0]
+        H = RationalMatrix.zeros(p, nw) if H is None else RationalMatrix.of(H, key="H",
+                                                                            shape=(p, nw))
+        self._matrices = {"A": A, "B": B, "C": C, "D": D, "H": H}
         self._patterns: dict[tuple[str, float], list[np.ndarray]] = {}
 
-    n = property(lambda self: self.A.shape[0], doc="Number of states.")
-    m = property(lambda self: self.B.shape[1], doc="Number of inputs.")
-    p = property(lambda self: self.C.shape[0], doc="Number of outputs.")
-    nw = property(lambda self: self.D.shape[1], doc="Number of disturbances.")
+    A = property(lambda self: self._matrices["A"].fractions(),
+                 doc=":math:`A`, ``(n, n)``, a read-only object array of Fraction.")
+    B = property(lambda self: self._matrices["B"].fractions(), doc=":math:`B`, ``(n, m)``.")
+    C = property(lambda self: self._matrices["C"].fractions(), doc=":math:`C`, ``(p, n)``.")
+    D = property(lambda self: self._matrices["D"].fractions(),
+                 doc=":math:`D`, ``(n, n_w)``: how the disturbance enters the state.")
+    H = property(lambda self: self._matrices["H"].fractions(),
+                 doc=":math:`H`, ``(p, n_w)``: how the disturbance enters the output.")
+
+    def rational(self, name: str) -> RationalMatrix:
+        """The exact matrix ``name`` (one of ``"A"``, ``"B"``, ``"C"``, ``"D"``, ``"H"``)
+        as a :class:`~qigraph.rational.RationalMatrix` (integer numerators over a common
+        denominator).
+
+        Examples
+        --------
+        >>> Plant([["1/2"]], [[1]]).rational("A").numerators.tolist()
+        [[1]]
+        """
+        if name not in self._matrices:
+            raise InvalidInputError("name", expected="one of A, B, C, D, H", found=show(name))
+        return self._matrices[name]
+
+    n = property(lambda self: self._matrices["A"].shape[0], doc="Number of states.")
+    m = property(lambda self: self._matrices["B"].shape[1], doc="Number of inputs.")
+    p = property(lambda self: self._matrices["C"].shape[0], doc="Number of outputs.")
+    nw = property(lambda self: self._matrices["D"].shape[1], doc="Number of disturbances.")
 
     def __repr__(self) -> str:
         return f"Plant(n={self.n}, m={self.m}, p={self.p}, nw={self.nw})"
@@ -115,11 +141,7 @@ class Plant:
     def __eq__(self, other) -> bool:
         if not isinstance(other, Plant):
             return NotImplemented
-        return all(
-            np.array_equal(getattr(self, k), getattr(other, k)) and
-            getattr(self, k).shape == getattr(other, k).shape
-            for k in "ABCDH"
-        )
+        return self._matrices == other._matrices
 
     __hash__ = None  # mutable caches; equality is by value
 
@@ -143,9 +165,10 @@ class Plant:
         if arithmetic not in ARITHMETICS:
             raise InvalidInputError("arithmetic", expected=f"one of {', '.join(ARITHMETICS)}",
                                     found=repr(arithmetic))
-        if not (isinstance(count, int) and count >= 0):
-            raise InvalidInputError("count", expected="an integer >= 0", found=repr(count))
-        key = (arithmetic, float(rtol) if arithmetic == "numeric" else 0.0)
+        count = check_count(count, key="count", minimum=0)
+        if arithmetic == "numeric":
+            rtol = check_rtol(rtol)
+        key = (arithmetic, rtol if arithmetic == "numeric" else 0.0)
         cache = self._patterns.setdefault(key, [])
         if len(cache) < count:
             compute = {"exact": self._exact, "structural": self._structural,
@@ -171,7 +194,7 @@ class Plant:
         """
         import flint
 
-        N, m, p = horizon, self.m, self.p
+        N, m, p = check_horizon(horizon), self.m, self.p
         out = np.full((p * (N + 1), m * (N + 1)), Fraction(0), dtype=object)
         A, X, C = (flint.fmpq_mat(M.shape[0], M.shape[1],
                                   [flint.fmpq(x.numerator, x.denominator) for x in M.flat])
@@ -197,7 +220,7 @@ class Plant:
                [1, 0, 0],
                [0, 1, 0]])
         """
-        N, m, p = horizon, self.m, self.p
+        N, m, p = check_horizon(horizon), self.m, self.p
         deltas = self.markov_patterns(N, arithmetic=arithmetic, rtol=rtol)
         out = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
         for h in range(1, N + 1):
@@ -209,7 +232,7 @@ class Plant:
     def _exact(self, *, start: int, stop: int, rtol: float):
         import flint
 
-        A, B, C = (_integer_matrix(M, flint) for M in (self.A, self.B, self.C))
+        A, B, C = (_integer_matrix(self._matrices[k], flint) for k in "ABC")
         X = B
         for _ in range(start):
             X = A * X
@@ -219,24 +242,65 @@ class Plant:
             X = A * X
 
     def _structural(self, *, start: int, stop: int, rtol: float):
-        A, B, C = (binary.struct(M) for M in (self.A, self.B, self.C))
+        A, B, C = (self._matrices[k].numerators != 0 for k in "ABC")
         X = binary.chain(binary.power(A, start), B)
         for _ in range(start, stop):
             yield binary.product(C, X)
             X = binary.product(A, X)
 
     def _numeric(self, *, start: int, stop: int, rtol: float):
-        if not (math.isfinite(rtol) and rtol >= 0):
-            raise InvalidInputError("rtol", expected="a finite number >= 0", found=repr(rtol))
-        A, B, C = (M.astype(float) for M in (self.A, self.B, self.C))
-        X = np.linalg.matrix_power(A, start) @ B
-        bound = np.linalg.matrix_power(np.abs(A), start) @ np.abs(B)
-        for _ in range(start, stop):
-            value = C @ X
-            scale = np.abs(C) @ bound
-            yield np.abs(value) > rtol * scale
-            X = A @ X
-            bound = np.abs(A) @ bound
+        r"""Float patterns, rescaled so that no magnitude overflows.
+
+        :math:`A`, :math:`B`, :math:`C` are scaled by powers of two to a largest entry
+        in :math:`[1/2, 1)`, and after each step every column of :math:`A^g B` and of
+        its bound :math:`|A|^g|B|` by the power of two that brings the column's largest
+        bound there: exact in binary floating point, and neither the zero pattern nor
+        the relative test :math:`|x| > \mathrm{rtol}\,\text{bound}` changes.  An entry
+        whose bound still underflows to zero where the plant's graph has a walk (so it
+        may be nonzero) cannot be decided in floats: that is refused, never taken as
+        zero.
+        """
+        A, B, C = (_unit(self._matrices[k].floats(key=k)) for k in "ABC")
+        walks = self._structural(start=0, stop=stop, rtol=rtol)
+        X, bound = B, np.abs(B)
+        for g in range(stop):
+            walk = next(walks)
+            if g >= start:
+                value, scale = C @ X, np.abs(C) @ bound
+                lost = walk & ~(scale > 0)
+                if lost.any():
+                    c, d = (int(i) for i in np.argwhere(lost)[0])
+                    raise InvalidInputError(
+                        "arithmetic", expected="Markov parameters whose magnitudes float64 "
+                        "can hold, for numeric arithmetic (exact arithmetic has no such limit)",
+                        found=f"|C| |A|^{g} |B| underflows to 0 at [{c}, {d}], where the "
+                        "plant's graph has a walk")
+                yield np.abs(value) > rtol * scale
+            X, bound = A @ X, np.abs(A) @ bound
+            top = bound.max(axis=0, initial=0.0)
+            shift = np.where(top > 0, np.frexp(top)[1], 0)
+            X, bound = np.ldexp(X, -shift), np.ldexp(bound, -shift)
+
+
+def check_rtol(rtol) -> float:
+    """The numeric arithmetic's relative tolerance as a float: finite and >= 0.
+
+    Examples
+    --------
+    >>> check_rtol("abc")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: rtol: expected a finite number >= 0, found 'abc'
+    """
+    value = None
+    if not isinstance(rtol, bool | str):
+        try:
+            value = float(rtol)
+        except (TypeError, ValueError, OverflowError):
+            value = None
+    if value is None or not (math.isfinite(value) and value >= 0):
+        raise InvalidInputError("rtol", expected="a finite number >= 0", found=show(rtol))
+    return value
 
 
 def require_compatible(plant, structure) -> None:
@@ -284,16 +348,14 @@ def require_signals(structure, *, inputs: int, outputs: int) -> None:
             found=f"blocks of shape {(structure.inputs, structure.outputs)}")
 
 
-def _identity(n: int) -> np.ndarray:
-    out = np.full((n, n), Fraction(0), dtype=object)
-    for i in range(n):
-        out[i, i] = Fraction(1)
-    out.flags.writeable = False
-    return out
+def _unit(M: np.ndarray) -> np.ndarray:
+    """``M`` scaled by a power of two (exactly) to a largest magnitude in [1/2, 1)."""
+    top = np.abs(M).max(initial=0.0)
+    return np.ldexp(M, -int(np.frexp(top)[1])) if top > 0 else M
 
 
-def _integer_matrix(M: np.ndarray, flint):
-    """``M`` times the lcm of its denominators, as a flint integer matrix."""
-    scale = math.lcm(*(x.denominator for x in M.flat)) if M.size else 1
-    entries = [int(x * scale) for x in M.flat]
-    return flint.fmpz_mat(M.shape[0], M.shape[1], entries)
+def _integer_matrix(M: RationalMatrix, flint):
+    """The numerators of ``M`` (``M`` times its common denominator) as a flint integer
+    matrix: the same zero pattern, and products of them have the patterns of the
+    products."""
+    return flint.fmpz_mat(M.shape[0], M.shape[1], M.numerators.ravel().tolist())
