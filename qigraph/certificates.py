@@ -63,12 +63,13 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 from .io import Problem
+from .output import write_output
 from .plant import Plant, require_compatible
 from .qi import check
 from .rational import format_rational
 from .structure import InformationStructure
 
-__all__ = ["FORMAT", "certify", "write_certificate", "theorem_count"]
+__all__ = ["FORMAT", "certify", "certificate_text", "write_certificate", "theorem_count"]
 
 FORMAT = "qigraph-certificate/1"
 """The ``format`` string of the certificates this version writes and reads."""
@@ -153,7 +154,8 @@ def certify(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
 
 
 def write_certificate(certificate: dict, path: str | Path) -> None:
-    """Write a certificate tree as JSON (one key per line at the top, compact matrices).
+    """Write a certificate tree as JSON (:func:`certificate_text`), atomically
+    (:func:`qigraph.output.write_output`; ``-`` is standard output).
 
     Examples
     --------
@@ -165,8 +167,14 @@ def write_certificate(certificate: dict, path: str | Path) -> None:
     ...     qg.verify(path).valid
     True
     """
+    write_output(path, certificate_text(certificate), option="path")
+
+
+def certificate_text(certificate: dict) -> str:
+    """The JSON text of a certificate tree: one key per line at the top, compact
+    matrices."""
     lines = [f"  {json.dumps(key)}: {json.dumps(value)}" for key, value in certificate.items()]
-    Path(path).write_text("{\n" + ",\n".join(lines) + "\n}\n", encoding="utf-8")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
 
 
 def _markov_entry(plant: Plant, *, g: int, c: int, d: int) -> Fraction:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import secrets
 import sys
@@ -23,11 +24,12 @@ import numpy as np
 from . import classes
 from .errors import InvalidInputError, require_keys, require_table
 from .limits import check_horizon, check_stacked, read_text
+from .output import write_output
 from .plant import Plant, require_compatible
-from .rational import FloatText, format_rational, show
+from .rational import FloatText, show
 from .structure import InformationStructure
 
-__all__ = ["Problem", "load", "loads", "dump", "toml_loads"]
+__all__ = ["Problem", "load", "loads", "dump", "dumps", "format_of", "toml_loads"]
 
 STRUCTURE_TYPES = {
     "blocks": ("blocks",),
@@ -79,7 +81,7 @@ class Problem:
 
     def to_dict(self) -> dict:
         """The problem file's tree, JSON-ready, with exact rationals as ints or strings."""
-        plant = {key: _rational_rows(getattr(self.plant, key)) for key in "ABCDH"}
+        plant = {key: self.plant.rational(key).rows() for key in "ABCDH"}
         tree = {"plant": plant, "structure": _structure_tree(self.structure)}
         if self.control is not None:
             tree["control"] = self.control.to_dict()
@@ -97,6 +99,9 @@ def load(path: str | Path) -> Problem:
     InvalidInputError
         Naming the file, the key, what was expected and what was found.
     """
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidInputError("path", expected="a file path (str or os.PathLike)",
+                                found=type(path).__name__)
     path = Path(path)
     text = read_text(path)
     fmt = "json" if path.suffix.lower() == ".json" else "toml"
@@ -125,13 +130,72 @@ def loads(text: str, *, format: str = "toml", source: str | None = None) -> Prob
 
 
 def dump(problem: Problem, path: str | Path) -> None:
-    """Write ``problem`` to ``path``: JSON for ``.json``, else TOML."""
-    path = Path(path)
+    """Write ``problem`` to ``path``: JSON for ``.json``, TOML for ``.toml``; atomically,
+    never over an existing file's contents half-written (:func:`qigraph.output.write_output`).
+
+    Raises
+    ------
+    InvalidInputError
+        For another extension, or a path that cannot be written.
+    """
+    if not isinstance(problem, Problem):
+        raise InvalidInputError("problem", expected="a qigraph.Problem",
+                                found=type(problem).__name__)
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidInputError("path", expected="a file path (str or os.PathLike)",
+                                found=type(path).__name__)
+    write_output(path, dumps(problem, format=format_of(path, key="path")), option="path")
+
+
+def dumps(problem: Problem, *, format: str = "toml") -> str:
+    """The text of ``problem`` as a problem file, ``format`` ``"toml"`` or ``"json"``.
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> print(dumps(qg.Problem(qg.Plant([[0]], [[1]]), qg.sensing([[1]], horizon=2))))
+    [plant]
+    A = [[0]]
+    B = [[1]]
+    C = [[1]]
+    D = [[1]]
+    H = [[0]]
+    <BLANKLINE>
+    [structure]
+    type = "sensing"
+    horizon = 2
+    S = [[1]]
+    <BLANKLINE>
+    """
+    if not isinstance(problem, Problem):
+        raise InvalidInputError("problem", expected="a qigraph.Problem",
+                                found=type(problem).__name__)
     tree = problem.to_dict()
-    if path.suffix.lower() == ".json":
-        path.write_text(json.dumps(tree, indent=1) + "\n", encoding="utf-8")
-    else:
-        path.write_text(_toml(tree), encoding="utf-8")
+    if format == "json":
+        return json.dumps(tree, indent=1) + "\n"
+    if format == "toml":
+        return _toml(tree)
+    raise InvalidInputError("format", expected="toml or json", found=show(format))
+
+
+def format_of(path: str | Path, *, key: str = "--out") -> str:
+    """``"json"`` or ``"toml"``, by the extension of ``path`` (``-`` is TOML).
+
+    Examples
+    --------
+    >>> format_of("x.yaml")
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: x.yaml: --out: expected a .toml or .json file, found extension '.yaml'
+    """
+    if str(path) == "-":
+        return "toml"
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".toml", ".json"):
+        raise InvalidInputError(key, expected="a .toml or .json file",
+                                found=f"extension {suffix!r}" if suffix else "no extension",
+                                source=str(path))
+    return suffix[1:]
 
 
 # -- parsing -----------------------------------------------------------------------------
@@ -444,10 +508,6 @@ def _check_delay_shape(value, key: str, *, m: int, p: int) -> None:
 
 
 # -- writing -----------------------------------------------------------------------------
-
-def _rational_rows(M: np.ndarray) -> list[list]:
-    return [[format_rational(x) for x in row] for row in M]
-
 
 def _int_rows(M: np.ndarray) -> list[list[int]]:
     return np.asarray(M, dtype=int).tolist()

@@ -260,7 +260,7 @@ class Plant:
         may be nonzero) cannot be decided in floats: that is refused, never taken as
         zero.
         """
-        A, B, C = (_unit(self._matrices[k].floats(key=k)) for k in "ABC")
+        A, B, C = (_unit(self._matrices[k].floats(key=f"plant.{k}")) for k in "ABC")
         walks = self._structural(start=0, stop=stop, rtol=rtol)
         X, bound = B, np.abs(B)
         for g in range(stop):

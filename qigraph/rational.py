@@ -132,14 +132,15 @@ def _text_int(digits: str) -> int:
     return int(flint.fmpz(digits))
 
 
-def show(x, *, limit: int = 40) -> str:
-    """A short text of ``x`` for a message: its ``repr`` (``str`` for a Fraction),
-    abbreviated past ``limit`` characters to its beginning and its length.
+def show(x, *, limit: int = 40, quote: bool = True) -> str:
+    """A short text of ``x`` for a message: its ``repr`` (``str`` for a Fraction, and for
+    a string when ``quote`` is false), abbreviated past ``limit`` characters to its
+    beginning and its length.
 
     Examples
     --------
-    >>> show(Fraction(1, 3)), show("1/3"), show(2.0)
-    ('1/3', "'1/3'", '2.0')
+    >>> show(Fraction(1, 3)), show("1/3"), show(2.0), show("1/3", quote=False)
+    ('1/3', "'1/3'", '2.0', '1/3')
     >>> show(10 ** 5000)
     '10000000000000000000... (an integer of 5001 digits)'
     """
@@ -147,18 +148,17 @@ def show(x, *, limit: int = 40) -> str:
         if x.denominator == 1:
             return show(x.numerator, limit=limit)
         text = f"{int_text(x.numerator)}/{int_text(x.denominator)}"
-        what = "characters"
     elif isinstance(x, int) and not isinstance(x, bool):
         text = int_text(x)
-        what = "digits" if not text.startswith("-") else "characters"
         if len(text) > limit:
             return f"{text[:20]}... (an integer of {len(text.lstrip('-'))} digits)"
+    elif isinstance(x, FloatText) or (isinstance(x, str) and not quote):
+        text = str(x)
     else:
-        text = repr(x) if not isinstance(x, FloatText) else str(x)
-        what = "characters"
+        text = repr(x)
     if len(text) <= limit:
         return text
-    return f"{text[:20]}... ({len(text)} {what})"
+    return f"{text[:20]}... ({len(text)} characters)"
 
 
 def as_fraction(value, *, key: str = "value") -> Fraction:

@@ -157,7 +157,7 @@ def test_certify_cli_bad_input_exits_2(tmp_path, capsys):
     assert not (tmp_path / "c.json").exists()
     code = main(["certify", str(FORGETTING), "--out", str(tmp_path / "no" / "c.json")])
     out, err = capsys.readouterr()
-    assert code == 2 and "--out: expected a writable file" in err
+    assert code == 2 and "--out: expected a path in an existing directory" in err
 
 
 def test_write_certificate_round_trips(tmp_path):

@@ -225,7 +225,7 @@ def test_closure_cli_bad_input_exits_2(tmp_path, capsys):
     assert out == "" and err.startswith(f"qigraph: error: {bad}: file: expected valid TOML")
     assert not (tmp_path / "o.toml").exists()
     assert main(["closure", str(FORGETTING), "--out", str(tmp_path / "no" / "o.toml")]) == 2
-    assert "--out: expected a writable file" in capsys.readouterr().err
+    assert "--out: expected a path in an existing directory" in capsys.readouterr().err
 
 
 def test_closure_cli_keeps_the_control_section(tmp_path, capsys):

@@ -22,8 +22,7 @@ from collections.abc import Sequence
 from ..errors import InvalidInputError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL", "EXIT_NO",
-           "EXIT_OK", "main", "positive", "report_error", "report_internal",
-           "report_unwritable"]
+           "EXIT_OK", "main", "positive", "report_error", "report_internal", "say"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 128 + 13
@@ -84,12 +83,11 @@ def report_error(exc: InvalidInputError, *, path: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def report_unwritable(exc: OSError, *, option: str, path: str) -> int:
-    """The error line for an output file ``path`` (given with ``option``) that cannot be
-    written; return :data:`EXIT_BAD_INPUT`."""
-    return report_error(InvalidInputError(
-        option, expected="a writable file", found=exc.strerror or type(exc).__name__,
-        source=path), path=path)
+def say(text: str, *, out: str) -> None:
+    """Print a command's summary line: on standard output, or on standard error when the
+    command's output file ``out`` is standard output (``-``), which then holds only the
+    file."""
+    print(text, file=sys.stderr if out == "-" else sys.stdout)
 
 
 def positive(text: str) -> int:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InvalidInputError
-from . import EXIT_NO, EXIT_OK, report_error, report_unwritable
+from . import EXIT_NO, EXIT_OK, report_error, say
 
 __all__ = ["add_parser"]
 
@@ -25,24 +25,26 @@ def add_parser(sub) -> None:
 
 
 def _certify(args: argparse.Namespace) -> int:
-    from ..certificates import certify, write_certificate
+    from ..certificates import certificate_text, certify
     from ..io import load
+    from ..output import check_output, write_output
+    from ..rational import show
 
     try:
+        check_output(args.out, option="--out", inputs=[args.file])
         problem = load(args.file)
         cert = certify(problem.plant, problem.structure)
+        write_output(args.out, certificate_text(cert), option="--out", inputs=[args.file])
     except InvalidInputError as exc:
         return report_error(exc, path=args.file)
-    try:
-        write_certificate(cert, args.out)
-    except OSError as exc:
-        return report_unwritable(exc, option="--out", path=args.out)
     if cert["qi"]:
-        print(f"{args.file}: QI; certificate {args.out}: {len(cert['markov_patterns'])} Markov "
-              f"patterns and {cert['inequalities']} inequalities of Theorem 1 to recheck")
+        say(f"{args.file}: QI; certificate {args.out}: {len(cert['markov_patterns'])} Markov "
+            f"patterns and {cert['inequalities']} inequalities of Theorem 1 to recheck",
+            out=args.out)
         return EXIT_OK
     w, v = cert["witness"], cert["violation"]
-    print(f"{args.file}: NOT QI; certificate {args.out}: L CB L' = {w['value']} at stacked "
-          f"entry {tuple(w['entry'])} = S_{{{v['k']},{v['j']}}}[{v['a']}, {v['b']}], "
-          f"outside S; the Youla midpoint maps back outside S there")
+    value = show(w["value"], quote=False)
+    say(f"{args.file}: NOT QI; certificate {args.out}: L CB L' = {value} at stacked entry "
+        f"{tuple(w['entry'])} = S_{{{v['k']},{v['j']}}}[{v['a']}, {v['b']}], outside S; the "
+        "Youla midpoint maps back outside S there", out=args.out)
     return EXIT_NO

@@ -13,7 +13,7 @@ import argparse
 
 from ..errors import InvalidInputError
 from ..report import plural
-from . import EXIT_OK, report_error, report_unwritable
+from . import EXIT_OK, report_error, say
 
 __all__ = ["add_parser"]
 
@@ -42,7 +42,8 @@ def add_parser(sub) -> None:
 
 
 def _closure(args: argparse.Namespace) -> int:
-    from ..io import Problem, dump, load
+    from ..io import Problem, dumps, format_of, load
+    from ..output import check_output, write_output
     from ..nearest import closure, maximal_subset, maximum_subset
     from ..plant import NUMERIC_RTOL
 
@@ -50,16 +51,15 @@ def _closure(args: argparse.Namespace) -> int:
         return report_error(InvalidInputError("--maximum", expected="--subset with it",
                                               found="--maximum alone"), path=args.file)
     try:
+        fmt = format_of(args.out)
+        check_output(args.out, option="--out", inputs=[args.file])
         problem = load(args.file)
         build = (maximum_subset if args.maximum else maximal_subset) if args.subset else closure
         structure = build(problem.plant, problem.structure, arithmetic=args.arithmetic)
         out = Problem(problem.plant, structure, control=problem.control)
+        write_output(args.out, dumps(out, format=fmt), option="--out", inputs=[args.file])
     except InvalidInputError as exc:
         return report_error(exc, path=args.file)
-    try:
-        dump(out, args.out)
-    except OSError as exc:
-        return report_unwritable(exc, option="--out", path=args.out)
     before, after = int(problem.structure.stacked().sum()), int(structure.stacked().sum())
     changed = problem.structure.stacked() ^ structure.stacked()
     m, p = structure.inputs, structure.outputs
@@ -77,5 +77,5 @@ def _closure(args: argparse.Namespace) -> int:
     if names:
         what += ": " + ", ".join(names[:LIST_CHANGES]) + (
             f" and {len(names) - LIST_CHANGES} more" if len(names) > LIST_CHANGES else "")
-    print(f"{args.file}: wrote {args.out}: {what}")
+    say(f"{args.file}: wrote {args.out}: {what}", out=args.out)
     return EXIT_OK
