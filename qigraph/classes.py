@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from fractions import Fraction
 
 import numpy as np
 
 from . import binary
 from .errors import InvalidInputError
+from .limits import check_count, check_horizon, check_stacked
 from .report import Violation
 from .structure import InformationStructure
 
@@ -40,6 +42,7 @@ __all__ = [
     "sensing_test",
     "sensing_communication_test",
     "REDUCED_TESTS",
+    "rebuild",
 ]
 
 INF = math.inf
@@ -57,12 +60,12 @@ def sensing(S, *, horizon: int) -> InformationStructure:
     S = binary.as_binary(S, key="S")
     m, p = S.shape
     N = _horizon(horizon)
-    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    stacked = _zeros(m, p, N)
     for k in range(N):
         for j in range(k + 1):
             stacked[k * m:(k + 1) * m, j * p:(j + 1) * p] = S
-    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind="sensing",
-                                parameters={"S": S})
+    return InformationStructure._of_class(stacked, horizon=N, inputs=m, outputs=p,
+                                          kind="sensing", parameters={"S": S})
 
 
 def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
@@ -86,14 +89,14 @@ def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
     Z = binary.as_binary(Z, key="Z", shape=(m, m)) | binary.identity(m)
     N = _horizon(horizon)
     D = communication_diameter(Z)
+    stacked = _zeros(m, p, N)
     powers = _propagated(S, Z, count=N)
-    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
     for k in range(N):
         for j in range(k + 1):
             stacked[k * m:(k + 1) * m, j * p:(j + 1) * p] = powers[k - j]
-    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p,
-                                kind="sensing-communication",
-                                parameters={"S": S, "Z": Z, "diameter": D})
+    return InformationStructure._of_class(stacked, horizon=N, inputs=m, outputs=p,
+                                          kind="sensing-communication",
+                                          parameters={"S": S, "Z": Z, "diameter": D})
 
 
 def delays(d, *, horizon: int) -> InformationStructure:
@@ -125,10 +128,12 @@ def time_varying_delays(e, *, horizon: int) -> InformationStructure:
     [True, False]
     """
     N = _horizon(horizon)
-    if not isinstance(e, list | tuple | np.ndarray) or len(e) != N:
+    if not isinstance(e, list | tuple | np.ndarray):
         raise InvalidInputError("delays", expected=f"a list of {N} delay matrices (one per k)",
-                                found=f"{len(e) if hasattr(e, '__len__') else type(e).__name__}"
-                                + (" matrices" if hasattr(e, "__len__") else ""))
+                                found=type(e).__name__)
+    if len(e) != N:
+        raise InvalidInputError("delays", expected=f"a list of {N} delay matrices (one per k)",
+                                found=f"a list of {len(e)}")
     mats = [_delay_matrix(ek, key=f"delays[{k}]") for k, ek in enumerate(e)]
     shapes = {m.shape for m in mats}
     if len(shapes) > 1:
@@ -172,26 +177,28 @@ def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), f
     """
     N = _horizon(horizon)
     for name, value in (("inputs", inputs), ("outputs", outputs)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-            raise InvalidInputError(name, expected="an integer >= 1", found=repr(value))
+        check_count(value, key=name, minimum=1)
     m, p = int(inputs), int(outputs)
+    stacked = _zeros(m, p, N)
     add = np.zeros((N, m, N, p), dtype=bool)  # add[k, a, j, b]
     drop = np.zeros((N, m, N, p), dtype=bool)
     lists = {}
     for name, items, width in (("measure", measure, 3), ("receive", receive, 4),
                                ("forget", forget, 4)):
+        if not isinstance(items, list | tuple | np.ndarray):
+            raise InvalidInputError(name, expected="a sequence of events",
+                                    found=type(items).__name__)
         lists[name] = []
         for i, item in enumerate(items):
             k, a, j, b = _event(item, key=f"{name}[{i}]", width=width, N=N, m=m, p=p)
             (drop if name == "forget" else add)[k, a, j, b] = True
             lists[name].append((k, a, b) if width == 3 else (k, a, j, b))
     known = np.zeros((m, N, p), dtype=bool)
-    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
     for k in range(N):
         known = (known & ~drop[k]) | add[k]
         stacked[k * m:(k + 1) * m, :N * p] = known.reshape(m, N * p)
-    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind="events",
-                                parameters=lists)
+    return InformationStructure._of_class(stacked, horizon=N, inputs=m, outputs=p,
+                                          kind="events", parameters=lists)
 
 
 def _event(item, *, key: str, width: int, N: int, m: int, p: int) -> tuple[int, int, int, int]:
@@ -232,6 +239,9 @@ def communication_diameter(Z) -> int:
     0
     """
     Z = binary.as_binary(Z, key="Z")
+    if Z.shape[0] != Z.shape[1]:
+        raise InvalidInputError("Z", expected="a square matrix (inputs x inputs)",
+                                found=f"shape {Z.shape}")
     Z = Z | binary.identity(Z.shape[0])
     r, P = 0, binary.identity(Z.shape[0])
     while True:
@@ -317,9 +327,52 @@ REDUCED_TESTS = {
 # -- helpers ----------------------------------------------------------------------------
 
 def _horizon(horizon) -> int:
-    if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
-        raise InvalidInputError("horizon", expected="an integer >= 1", found=repr(horizon))
-    return int(horizon)
+    return check_horizon(horizon)
+
+
+def _zeros(m: int, p: int, N: int) -> np.ndarray:
+    """A zero stacked matrix, once its size is within :data:`qigraph.limits.MAX_STACKED_ENTRIES`."""
+    check_stacked(inputs=m, outputs=p, horizon=N)
+    return np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+
+
+def rebuild(kind: str, parameters, *, horizon: int, inputs: int, outputs: int
+            ) -> InformationStructure:
+    """The structure of class ``kind`` that ``parameters`` (as in
+    :attr:`InformationStructure.parameters`) give at ``horizon``: how the constructor
+    checks class data against matrices.
+
+    Examples
+    --------
+    >>> rebuild("sensing", {"S": [[1]]}, horizon=2, inputs=1, outputs=1) == sensing(
+    ...     [[1]], horizon=2)
+    True
+    >>> rebuild("ring", {}, horizon=2, inputs=1, outputs=1)
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: kind: expected one of sensing, sensing-communication, delays, time-varying-delays, events, found 'ring'
+    """
+    keys = {"sensing": ("S",), "sensing-communication": ("S", "Z"), "delays": ("delays",),
+            "time-varying-delays": ("delays",),
+            "events": ("measure", "receive", "forget")}
+    if not isinstance(kind, str) or kind not in keys:
+        raise InvalidInputError("kind", expected="one of " + ", ".join(keys),
+                                found=repr(kind))
+    if not isinstance(parameters, Mapping) or any(k not in parameters for k in keys[kind]):
+        raise InvalidInputError("parameters", expected=f"a mapping with the keys "
+                                f"{', '.join(keys[kind])} of class {kind!r}",
+                                found=type(parameters).__name__ if not isinstance(
+                                    parameters, Mapping) else f"keys {sorted(parameters)}")
+    if kind == "sensing":
+        return sensing(parameters["S"], horizon=horizon)
+    if kind == "sensing-communication":
+        return sensing_communication(parameters["S"], parameters["Z"], horizon=horizon)
+    if kind == "delays":
+        return delays(parameters["delays"], horizon=horizon)
+    if kind == "time-varying-delays":
+        return time_varying_delays(list(parameters["delays"]), horizon=horizon)
+    return events(horizon=horizon, inputs=inputs, outputs=outputs,
+                  **{k: list(parameters[k]) for k in keys["events"]})
 
 
 def _delay_matrix(d, *, key: str) -> np.ndarray:
@@ -360,9 +413,9 @@ def _delay(x, *, key: str) -> float:
 def _from_delays(mats, *, horizon: int, kind: str, parameters: dict) -> InformationStructure:
     m, p = mats[0].shape
     N = horizon
-    stacked = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
+    stacked = _zeros(m, p, N)
     for k in range(N):
         for l in range(k + 1):  # noqa: E741 - the paper's l
             stacked[k * m:(k + 1) * m, l * p:(l + 1) * p] = l <= k - mats[k]
-    return InformationStructure(stacked, horizon=N, inputs=m, outputs=p, kind=kind,
-                                parameters=parameters)
+    return InformationStructure._of_class(stacked, horizon=N, inputs=m, outputs=p, kind=kind,
+                                          parameters=parameters)

@@ -43,7 +43,9 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS
 from .errors import InvalidInputError
-from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
+from .limits import MAX_SAMPLES, check_count
+from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, check_rtol, require_compatible
+from .rational import show
 from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
 
@@ -114,12 +116,13 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     >>> qg.check(plant, st, method="sampling", rng=0).miss_probability
     Fraction(1, 2147483648)
     """
-    if method != "auto" and method not in METHODS:
+    if not isinstance(method, str) or (method != "auto" and method not in METHODS):
         raise InvalidInputError("method", expected="one of " + ", ".join(["auto", *METHODS]),
-                                found=repr(method))
-    if arithmetic not in ARITHMETICS:
+                                found=show(method))
+    if not isinstance(arithmetic, str) or arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
-                                found=repr(arithmetic))
+                                found=show(arithmetic))
+    rtol = check_rtol(rtol)
     if method != "sampling" and (rng is not None or samples is not None):
         raise InvalidInputError("rng" if rng is not None else "samples",
                                 expected="only with method 'sampling'", found=f"method {method!r}")
@@ -158,8 +161,9 @@ def _sampling(plant: Plant, structure: InformationStructure, *, rng, samples: in
               limit: int | None) -> QIReport:
     from .sampling import DEFAULT_SAMPLES, miss_probability, sample
 
-    out = sample(plant, structure, rng=rng, limit=limit,
-                 samples=DEFAULT_SAMPLES if samples is None else samples)
+    samples = DEFAULT_SAMPLES if samples is None else check_count(
+        samples, key="samples", minimum=1, maximum=MAX_SAMPLES, cap="qigraph.limits.MAX_SAMPLES")
+    out = sample(plant, structure, rng=rng, limit=limit, samples=samples)
     found = out.witness is not None
     return QIReport(
         qi=not found, method="sampling", arithmetic="exact", inequalities=out.samples,
@@ -408,6 +412,7 @@ def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
     >>> [str(q) for q in theorem_inequalities(qg.Plant([[0]], [[1]]), st)]
     ['S_{1,1} Delta_0 S_{0,0} <= S_{1,0}', 'S_{2,1} Delta_0 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,0} <= S_{2,0}', 'S_{2,2} Delta_1 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,1} <= S_{2,1}']
     """
+    require_compatible(plant, structure)
     N = structure.horizon
     deltas = plant.markov_patterns(max(N - 1, 0), arithmetic=arithmetic, rtol=rtol)
     B = structure.blocks()

@@ -11,13 +11,15 @@ Stacked row :math:`r = k m + a`, stacked column :math:`c = j p + b`.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from types import MappingProxyType
 
 import numpy as np
 
 from .binary import as_binary
 from .errors import InvalidInputError
+from .limits import check_count, check_horizon, check_stacked
 
-__all__ = ["InformationStructure"]
+__all__ = ["InformationStructure", "freeze"]
 
 
 class InformationStructure:
@@ -35,8 +37,11 @@ class InformationStructure:
         :math:`m` and :math:`p`.
     kind : str
         ``"blocks"`` for an arbitrary structure, else the class (``"sensing"``, ...).
-    parameters : dict
-        The class parameters, as given to its builder (binary matrices as bool arrays).
+    parameters : mapping
+        The class parameters, as given to its builder (binary matrices as bool arrays),
+        read-only.  A structure is immutable, and its class data never contradict its
+        matrices: the constructor rebuilds a class structure from its ``parameters`` and
+        refuses them if they give other matrices (class builders are trusted).
 
     Examples
     --------
@@ -52,25 +57,52 @@ class InformationStructure:
 
     def __init__(self, stacked: np.ndarray, *, horizon: int, inputs: int, outputs: int,
                  kind: str = "blocks", parameters: Mapping | None = None):
-        _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
-        m, p, N = inputs, outputs, horizon
-        S = as_binary(stacked, key="S", shape=(m * (N + 1), p * (N + 1)))
-        blocks = S.reshape(N + 1, m, N + 1, p)
-        noncausal = np.argwhere(np.triu(blocks.any(axis=(1, 3)), k=1))
-        if noncausal.size:
-            k, j = map(int, noncausal[0])
-            raise InvalidInputError(
-                f"S block ({k}, {j})", expected="zero blocks for j > k (causality)",
-                found=f"nonzero block with j = {j} > k = {k}")
-        if blocks[N].any() or blocks[:, :, N].any():
-            raise InvalidInputError(
-                "S", expected=f"zero last block row and column (block index {N})",
-                found="nonzero entries there")
+        S = _validated(stacked, horizon=horizon, inputs=inputs, outputs=outputs)
+        if kind != "blocks":
+            # Class data must not contradict the matrices: rebuild from them and compare.
+            from .classes import rebuild
+
+            honest = rebuild(kind, parameters, horizon=int(horizon), inputs=int(inputs),
+                             outputs=int(outputs))
+            if (honest.inputs, honest.outputs) != (inputs, outputs) or not np.array_equal(
+                    honest._stacked, S):
+                raise InvalidInputError(
+                    "parameters", expected=f"class data of kind {kind!r} that give the matrices",
+                    found="parameters whose structure differs from the stacked S given")
+            parameters = honest.parameters
+        self._set(S, horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
+                  parameters=parameters)
+
+    @classmethod
+    def _of_class(cls, stacked: np.ndarray, *, horizon: int, inputs: int, outputs: int,
+                  kind: str, parameters: Mapping) -> InformationStructure:
+        """A structure built by a class builder from ``parameters`` (trusted: the builder
+        made ``stacked`` from them)."""
+        out = cls.__new__(cls)
+        out._set(_validated(stacked, horizon=horizon, inputs=inputs, outputs=outputs),
+                 horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
+                 parameters=parameters)
+        return out
+
+    def _set(self, S: np.ndarray, *, horizon: int, inputs: int, outputs: int, kind: str,
+             parameters: Mapping | None) -> None:
         S.flags.writeable = False
-        self._stacked = S
-        self.horizon, self.inputs, self.outputs = N, m, p
-        self.kind = kind
-        self.parameters = dict(parameters or {})
+        object.__setattr__(self, "_stacked", S)
+        object.__setattr__(self, "horizon", horizon)
+        object.__setattr__(self, "inputs", inputs)
+        object.__setattr__(self, "outputs", outputs)
+        object.__setattr__(self, "kind", kind)
+        object.__setattr__(self, "parameters", freeze(parameters or {}))
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"InformationStructure is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"InformationStructure is immutable: cannot delete {name!r}")
+
+    def __reduce__(self):
+        return (_restore, (self._stacked, self.horizon, self.inputs, self.outputs, self.kind,
+                           dict(self.parameters)))
 
     @classmethod
     def from_blocks(cls, blocks: Mapping, *, horizon: int, inputs: int, outputs: int
@@ -91,7 +123,10 @@ class InformationStructure:
         qigraph.errors.InvalidInputError: blocks[(0, 1)]: expected j <= k (causality), found j = 1 > k = 0
         """
         _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
-        m, p, N = inputs, outputs, horizon
+        if not isinstance(blocks, Mapping):
+            raise InvalidInputError("blocks", expected="a mapping {(k, j): S_kj}",
+                                    found=type(blocks).__name__)
+        m, p, N = int(inputs), int(outputs), int(horizon)
         S = np.zeros((m * (N + 1), p * (N + 1)), dtype=bool)
         for key, value in blocks.items():
             k, j = _block_index(key, horizon=N)
@@ -161,10 +196,57 @@ class InformationStructure:
                 f"entries={int(self._stacked.sum())})")
 
 
-def _check_sizes(**sizes: int) -> None:
-    for name, value in sizes.items():
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-            raise InvalidInputError(name, expected="an integer >= 1", found=repr(value))
+def _check_sizes(*, horizon, inputs, outputs) -> None:
+    check_horizon(horizon)
+    check_count(inputs, key="inputs", minimum=1)
+    check_count(outputs, key="outputs", minimum=1)
+    check_stacked(inputs=inputs, outputs=outputs, horizon=horizon)
+
+
+def _validated(stacked, *, horizon: int, inputs: int, outputs: int) -> np.ndarray:
+    """The stacked matrix as a new bool array, checked: binary, of the right shape, causal,
+    with zero last block row and column."""
+    _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
+    m, p, N = int(inputs), int(outputs), int(horizon)
+    S = as_binary(stacked, key="S", shape=(m * (N + 1), p * (N + 1)))
+    blocks = S.reshape(N + 1, m, N + 1, p)
+    noncausal = np.argwhere(np.triu(blocks.any(axis=(1, 3)), k=1))
+    if noncausal.size:
+        k, j = map(int, noncausal[0])
+        raise InvalidInputError(
+            f"S block ({k}, {j})", expected="zero blocks for j > k (causality)",
+            found=f"nonzero block with j = {j} > k = {k}")
+    if blocks[N].any() or blocks[:, :, N].any():
+        raise InvalidInputError(
+            "S", expected=f"zero last block row and column (block index {N})",
+            found="nonzero entries there")
+    return S
+
+
+def freeze(value):
+    """A read-only copy of class data: mappings become read-only mappings, arrays
+    read-only copies, lists and tuples tuples (recursively).
+
+    Examples
+    --------
+    >>> par = freeze({"S": np.eye(2, dtype=bool), "events": [[0, 1, 2]]})
+    >>> par["events"], par["S"].flags.writeable
+    (((0, 1, 2),), False)
+    """
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: freeze(v) for k, v in value.items()})
+    if isinstance(value, np.ndarray):
+        out = value.copy()
+        out.flags.writeable = False
+        return out
+    if isinstance(value, list | tuple):
+        return tuple(freeze(v) for v in value)
+    return value
+
+
+def _restore(stacked, horizon, inputs, outputs, kind, parameters):
+    return InformationStructure._of_class(stacked, horizon=horizon, inputs=inputs,
+                                          outputs=outputs, kind=kind, parameters=parameters)
 
 
 def _block_index(key, *, horizon: int) -> tuple[int, int]:

@@ -199,7 +199,7 @@ def test_delays_accept_inf_spellings_and_integral_values():
     (lambda: qg.delays(3, horizon=2), "delays: expected a matrix of delays (a list of rows)"),
     (lambda: qg.delays([[0]], horizon=0), "horizon: expected an integer >= 1, found 0"),
     (lambda: qg.time_varying_delays([[[0]]], horizon=2),
-     "delays: expected a list of 2 delay matrices (one per k), found 1 matrices"),
+     "delays: expected a list of 2 delay matrices (one per k), found a list of 1"),
     (lambda: qg.time_varying_delays([[[0]], [[0, 1]]], horizon=2),
      "delays: expected matrices of one shape"),
     (lambda: qg.time_varying_delays([[[0]], [[-2]]], horizon=2),

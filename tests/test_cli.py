@@ -263,7 +263,7 @@ BAD_INPUTS = [
      ["structure.delays", "expected shape (1, 2)", "found 1 rows of lengths [1]"]),
     ("time-varying delays count", "f.toml",
      structure('type = "time-varying-delays"\nhorizon = 2\ndelays = [[[0, 0]]]\n'),
-     ["structure.delays", "expected a list of 2 delay matrices (one per k)", "found 1 matrices"]),
+     ["structure.delays", "expected a list of 2 delay matrices (one per k)", "found a list of 1"]),
     ("time-varying delays shape", "f.toml",
      structure('type = "time-varying-delays"\nhorizon = 2\ndelays = [[[0, 0]], [[0]]]\n'),
      ["structure.delays[1]", "expected shape (1, 2)", "found 1 rows of lengths [1]"]),

@@ -9,6 +9,7 @@ plant and parameters where it disagrees with Theorem 1 and must find none.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import strategies as st
 
 import qigraph as qg
@@ -100,6 +101,26 @@ def test_corollary_2_agrees_with_theorem_1():
                                      max_examples=examples(300), rng=0) is None
 
 
+R_0_COUNTEREXAMPLE = (qg.Plant([[0]], [[1, 0, 0]], [[0], [1]]),
+                      {"S": np.array([[0, 0], [0, 1], [1, 0]], bool),
+                       "Z": np.array([[0, 0, 1], [0, 0, 0], [0, 0, 0]], bool),
+                       "horizon": 3})
+"""Corollary 2 without its communication terms (r = 0 only) says QI, Theorem 1 says not:
+input 0 hears input 2 (Z[0, 2] = 1), so at time 1 input 0 knows y^0_0 (S[2, 0] = 1);
+input 0 moves output 1 one step later (Delta_0[1, 0] = 1), which input 1 measures at
+time 2, but input 1 never learns y^0_0.  Found by the search below and pinned here."""
+
+
+def test_corollary_2_without_its_communication_terms_is_wrong():
+    plant, params = R_0_COUNTEREXAMPLE
+    assert corollary_2(plant, params, r_max=0)
+    assert not corollary_2(plant, params)
+    structure = build_communication(params)
+    assert not qg.check(plant, structure, method="theorem").qi
+    assert definition.violated_entries(plant, structure)
+
+
+@pytest.mark.search
 def test_the_harness_tells_corollary_2_from_its_r_0_part():
     """Power check: the same search finds that Corollary 2 without its communication
     terms (r = 0 only) is wrong, so "no disagreement" above is not for lack of cases."""

@@ -117,6 +117,7 @@ def test_sensing_communication_closure_is_qi_but_not_always_least():
     assert closed.parameters["S"].astype(int).tolist() == [[1, 0], [1, 1]]
 
 
+@pytest.mark.search
 def test_shrinking_gives_small_examples():
     """Sizes are drawn first, small first, from grids that do not move when a size
     shrinks, and entries shrink to zero or to 1: the shrunk plant with a nonzero C A B

@@ -31,6 +31,7 @@ def sensing_params(low: int):
     return draw
 
 
+@pytest.mark.search
 def test_finds_the_printed_corollary_1_horizon_bug():
     """Over all small sizes the harness shrinks to the smallest disagreement of all,
     N = 1 (no inequality: everything is QI) with n = 1, m = p = 2; asked for N >= 2 on
@@ -51,6 +52,17 @@ def test_finds_the_printed_corollary_1_horizon_bug():
     nonzero = [x for M in (found.plant.A, found.plant.B, found.plant.C) for x in M.flat if x]
     assert nonzero == [1, 1, 1]  # shrunk: C A B has one entry, through one path
     assert "the conjecture says not QI, Theorem 1 says QI: n=2" in found.describe()
+
+
+def test_the_smallest_counterexample_is_a_disagreement():
+    """The search below shrinks to N = 1 with n = 1, m = p = 2: no inequality, so QI,
+    while the printed Corollary 1 asks S Delta_0 S <= S, and Delta_0 is all ones
+    (pinned here)."""
+    plant = qg.Plant([[1]], [[1, 1]], [[1], [1]])
+    params = {"S": np.array([[0, 1], [1, 0]], bool), "horizon": 1}
+    found = disagreement(build_sensing, printed_corollary_1, plant, params)
+    assert found is not None and found.conjecture is False and found.theorem is True
+    assert found.violations == () and definition.is_qi(plant, found.structure)
 
 
 def test_the_docs_counterexample_is_a_disagreement():
