@@ -106,14 +106,16 @@ def check_stacked(*, inputs: int, outputs: int, horizon: int, key: str = "horizo
             found=f"{horizon} (S would be {rows} x {cols})")
 
 
-def read_bounded(stream, *, limit: int = MAX_INPUT_BYTES, source: str | None = None) -> bytes:
-    """Read a binary stream to its end, refusing it once it passes ``limit`` bytes.
+def read_bounded(stream, *, limit: int | None = None, source: str | None = None) -> bytes:
+    """Read a binary stream to its end, refusing it once it passes ``limit`` bytes
+    (:data:`MAX_INPUT_BYTES` by default).
 
     Raises
     ------
     InvalidInputError
         ``file: expected at most LIMIT bytes``, naming ``source``.
     """
+    limit = MAX_INPUT_BYTES if limit is None else limit
     parts, size = [], 0
     while True:
         chunk = stream.read(min(_CHUNK, limit + 1 - size))
@@ -127,8 +129,9 @@ def read_bounded(stream, *, limit: int = MAX_INPUT_BYTES, source: str | None = N
                                     source=source)
 
 
-def read_text(path: str | os.PathLike, *, limit: int = MAX_INPUT_BYTES) -> str:
-    """The UTF-8 text of the file at ``path``, read within ``limit`` bytes.
+def read_text(path: str | os.PathLike, *, limit: int | None = None) -> str:
+    """The UTF-8 text of the file at ``path``, read within ``limit`` bytes
+    (:data:`MAX_INPUT_BYTES` by default).
 
     Raises
     ------

@@ -39,7 +39,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     A reader that closes the pipe early (``qigraph check ... | head``) ends the run quietly
     with the shell's code for SIGPIPE, 141.
     """
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="qigraph",
         description="Decide whether optimal robust distributed control under an information "
                     "structure is convex (quadratic invariance, Furieri and Kamgarpour).")
@@ -61,6 +61,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             " ".join(getattr(args, "files", None) or ()) or args.command
         return report_internal(exc, path=path)
     return status
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the one-line error of every other bad input (exit 2): the option,
+    what is wrong, and where the help is."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"qigraph: error: {self.prog}: {message} "
+                                  f"(see {self.prog} --help)\n")
 
 
 def report_internal(exc: BaseException, *, path: str) -> int:

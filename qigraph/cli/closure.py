@@ -43,8 +43,8 @@ def add_parser(sub) -> None:
 
 def _closure(args: argparse.Namespace) -> int:
     from ..io import Problem, dumps, format_of, load
-    from ..output import check_output, write_output
     from ..nearest import closure, maximal_subset, maximum_subset
+    from ..output import check_output, write_output
     from ..plant import NUMERIC_RTOL
 
     if args.maximum and not args.subset:
