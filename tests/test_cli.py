@@ -106,7 +106,9 @@ def test_usage_errors_exit_2(capsys):
         with pytest.raises(SystemExit) as info:
             main(argv)
         assert info.value.code == 2
-        assert "usage:" in capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert err.startswith("qigraph: error: qigraph") and err.count("\n") == 1
+        assert "--help)" in err
 
 
 def test_python_m_qigraph_entry_point():
