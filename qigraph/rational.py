@@ -485,40 +485,55 @@ def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
     width = raw.dtype.itemsize
     if width == 0 or width > 40:
         return None
-    c = raw.view(np.uint8).reshape(len(texts), width)
+    count = len(texts)
+    c = np.ascontiguousarray(raw.view(np.uint8).reshape(count, width).T)  # one row a column
     digit = (c >= ord("0")) & (c <= ord("9"))
-    allowed = digit | np.isin(c, np.frombuffer(b"+-.eE\0", dtype=np.uint8))
+    is_e = (c == ord("e")) | (c == ord("E"))
+    dot = c == ord(".")
+    allowed = digit | is_e | dot | (c == ord("+")) | (c == ord("-")) | (c == 0)
     if not allowed.all():
         return None  # underscores, inf, nan: the general path says what is wrong
-    is_e = (c == ord("e")) | (c == ord("E"))
-    cols = np.arange(width)
-    epos = np.where(is_e.any(axis=1), is_e.argmax(axis=1), width)
-    mantissa = digit & (cols < epos[:, None])
-    if mantissa.sum(axis=1).max(initial=0) > _DIGIT_CAP:
+    # Horner over the columns: m <- 10 m + digit for the digits before the exponent,
+    # e likewise after it; the fraction digits are the mantissa digits after the dot.
+    m = np.zeros(count, dtype=np.int64)
+    e = np.zeros(count, dtype=np.int64)
+    mantissa_digits = np.zeros(count, dtype=np.int64)
+    exponent_digits = np.zeros(count, dtype=np.int64)
+    fraction_digits = np.zeros(count, dtype=np.int64)
+    seen_e = np.zeros(count, dtype=bool)
+    seen_dot = np.zeros(count, dtype=bool)
+    minus_e = np.zeros(count, dtype=bool)
+    for j in range(width):
+        d = c[j].astype(np.int64) - ord("0")
+        in_mantissa = digit[j] & ~seen_e
+        in_exponent = digit[j] & seen_e
+        m = np.where(in_mantissa, m * 10 + d, m)
+        e = np.where(in_exponent, e * 10 + d, e)
+        mantissa_digits += in_mantissa
+        exponent_digits += in_exponent
+        fraction_digits += in_mantissa & seen_dot
+        if j:
+            minus_e |= is_e[j - 1] & (c[j] == ord("-"))
+        seen_e |= is_e[j]
+        seen_dot |= dot[j]
+    if mantissa_digits.max(initial=0) > _DIGIT_CAP or \
+            exponent_digits.max(initial=0) > len(str(MAX_EXPONENT)):
         return None
-    dot = c == ord(".")
-    dpos = np.where(dot.any(axis=1), dot.argmax(axis=1), epos)
-    fraction_digits = (mantissa & (cols > dpos[:, None])).sum(axis=1)
-    # Horner over the columns: m = sum of digit * 10^(mantissa digits to its right).
-    after = np.cumsum(mantissa[:, ::-1], axis=1)[:, ::-1] - mantissa
-    powers = np.power(10, np.minimum(after, _DIGIT_CAP), dtype=np.int64)
-    m = (np.where(mantissa, (c - ord("0")).astype(np.int64), 0) * powers).sum(axis=1)
-    exp_digits = digit & (cols > epos[:, None])
-    if exp_digits.sum(axis=1).max(initial=0) > len(str(MAX_EXPONENT)):
-        return None
-    after_e = np.cumsum(exp_digits[:, ::-1], axis=1)[:, ::-1] - exp_digits
-    e = (np.where(exp_digits, (c - ord("0")).astype(np.int64), 0)
-         * np.power(10, np.minimum(after_e, 6), dtype=np.int64)).sum(axis=1)
-    has_e = epos < width
-    minus_e = has_e & (c[np.arange(len(texts)), np.minimum(epos + 1, width - 1)] == ord("-"))
     e = np.where(minus_e, -e, e)
     if np.abs(e).max(initial=0) > MAX_EXPONENT:
         return None
     t = e - fraction_digits
-    sign = np.where(c[:, 0] == ord("-"), -1, 1)
+    sign = np.where(c[0] == ord("-"), -1, 1)
     shift = int(max(0, -t.min(initial=0)))
     scale = t + shift  # numerator = m * 10^scale over 10^shift
-    distinct, where = np.unique(scale, return_inverse=True)
-    factors = np.array([10 ** int(s) for s in distinct], dtype=object)
-    numerators = (sign * m).astype(object) * factors[where]
+    signed = sign * m
+    low, high = int(scale.min(initial=0)), int(scale.max(initial=0))
+    if high <= 18 and int(np.abs(signed).max(initial=0)) * 10 ** high < 2 ** 63:
+        numerators = (signed * np.power(10, scale, dtype=np.int64)).astype(object)
+    elif low == high:
+        numerators = signed.astype(object) * 10 ** high
+    else:
+        distinct, where = np.unique(scale, return_inverse=True)
+        factors = np.array([10 ** int(s) for s in distinct], dtype=object)
+        numerators = signed.astype(object) * factors[where]
     return numerators, 10 ** shift

@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from qigraph.errors import InvalidInputError
-from qigraph.rational import as_fraction, as_rational_matrix, format_rational
+from qigraph.rational import as_fraction, as_rational_matrix, format_rational, show
 
 
 @pytest.mark.parametrize("value, expected", [
@@ -120,3 +120,42 @@ def test_format_rational_is_exact_and_reads_back(x, expected):
     out = format_rational(x)
     assert out == expected and type(out) is type(expected)
     assert as_fraction(out) == x
+
+
+# -- the number policy at every length, and the fast matrix path -----------------------------
+
+literals = st.builds(
+    lambda sign, whole, frac, exp: f"{sign}{whole}{'.' + frac if frac else ''}"
+                                   f"{'e' + str(exp) if exp is not None else ''}",
+    st.sampled_from(["", "-", "+"]), st.from_regex(r"0|[1-9][0-9]{0,12}", fullmatch=True),
+    st.from_regex(r"[0-9]{0,8}", fullmatch=True),
+    st.none() | st.integers(-4300, 4300))
+
+
+@given(st.lists(st.lists(literals | st.integers(-10 ** 20, 10 ** 20), min_size=3, max_size=3),
+                min_size=1, max_size=4))
+def test_the_fast_matrix_path_reads_every_literal_exactly(rows):
+    """Float literals as a file's parser hands them over (FloatText) and ints, read by the
+    vectorised path, equal one Fraction per entry."""
+    from qigraph.rational import FloatText, RationalMatrix
+    given_rows = [[FloatText(x) if isinstance(x, str) else x for x in row] for row in rows]
+    M = RationalMatrix.of(given_rows, key="A")
+    assert M.fractions().tolist() == [[Fraction(x) for x in row] for row in rows]
+    assert M == RationalMatrix.of([[Fraction(x) for x in row] for row in rows], key="A")
+
+
+@pytest.mark.parametrize("value", [10 ** 4300, -(10 ** 5000) + 7, Fraction(1, 3 ** 6000),
+                                   Fraction(10 ** 9999 - 1, 7)],
+                         ids=["10^4300", "-10^5000+7", "1/3^6000", "(10^9999-1)/7"])
+def test_values_beyond_4300_digits_are_written_and_read_back_exactly(value):
+    text = format_rational(Fraction(value))
+    assert as_fraction(text) == value
+    assert len(show(value)) < 60
+
+
+def test_a_number_beyond_max_digits_is_refused_with_a_short_message():
+    with pytest.raises(InvalidInputError) as info:
+        as_fraction(10 ** 10000, key="A[0][0]")
+    assert "at most 10000 digits" in str(info.value) and len(str(info.value)) < 140
+    with pytest.raises(InvalidInputError, match="at most 10000 digits"):
+        as_rational_matrix([["1" * 10001]], key="A")
