@@ -31,7 +31,6 @@ import numpy as np
 
 import qigraph as qg
 
-
 # -- the baseline: the previous release's reader (qigraph 0.1.0, io.py and rational.py) -----
 
 def _baseline_exact_float(text: str):
