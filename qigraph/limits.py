@@ -39,9 +39,11 @@ r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S`
 (:math:`2^{32}`, 4 GiB as booleans): a structure beyond it is refused before anything is
 allocated."""
 
-MAX_SAMPLES = 100_000
+MAX_SAMPLES = 1000
 r"""The most pairs :math:`\mathbf L, \mathbf L'` the ``sampling`` method draws: one
-already misses a structure that is not QI with probability at most :math:`2^{-31}`."""
+already misses a structure that is not QI with probability at most :math:`2^{-31}`, and
+1,000 with at most :math:`2^{-31000}` (whose exact value, in the report, has 9,300
+digits)."""
 
 _CHUNK = 1 << 20
 

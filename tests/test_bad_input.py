@@ -419,7 +419,7 @@ ARGV_ROWS = [
      ["argument --samples: expected an integer >= 1"]),
     ("check --samples beyond the cap", {"g.toml": GOOD},
      ["check", "{dir}/g.toml", "--method", "sampling", "--samples", "1000000000000"], 2,
-     ["samples: expected an integer <= 100000 (qigraph.limits.MAX_SAMPLES)"]),
+     ["samples: expected an integer <= 1000 (qigraph.limits.MAX_SAMPLES)"]),
     ("check numeric beyond float range", {"b.toml": plant_with("A = [[0, 1], [0, 0]]",
                                                               "A = [[0, 1e400], [0, 0]]")},
      ["check", "{dir}/b.toml", "--arithmetic", "numeric"], 2,

@@ -9,6 +9,7 @@ import argparse
 import json
 
 from ..errors import InvalidInputError
+from ..rational import show
 from ..report import plural
 from . import EXIT_NO, EXIT_OK, positive, report_error, report_internal
 
@@ -99,7 +100,7 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
     if report.method == "sampling":
         meaning = (f"no counterexample in {plural(report.samples, 'sample', 'samples')}; "
                    f"were it not QI, that would have probability <= "
-                   f"{report.miss_probability} (Schwartz-Zippel)" if report.qi
+                   f"{show(report.miss_probability)} (Schwartz-Zippel)" if report.qi
                    else "a sampled L, L' in Sparse(S) has L CB L' outside it: "
                         "Problem 2 is not convex")
         verdict = "QI (probably)" if report.qi else verdict
@@ -121,7 +122,7 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
         w = report.witness
         lines.append(f"  witness: L with {plural(len(w.L), 'entry', 'entries')}, L' with "
                      f"{plural(len(w.Lprime), 'entry', 'entries')}; (L CB L')[{w.entry[0]}, "
-                     f"{w.entry[1]}] = {w.value} where S is 0 (--format json lists them)")
+                     f"{w.entry[1]}] = {show(w.value)} where S is 0 (--format json lists them)")
     for condition in report.conditions or ():
         lines.append(f"  if {condition.describe()}")
     if not report.qi:
