@@ -22,6 +22,7 @@ from .classes import (
     time_varying_delays,
 )
 from .errors import InvalidInputError, QIGraphError
+from .graph import time_expanded_graph
 from .io import Problem, dump, load, loads
 from .nearest import closure, maximal_subset, maximum_subset
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
@@ -67,6 +68,7 @@ __all__ = [
     "sensing_communication",
     "solve",
     "theorem_inequalities",
+    "time_expanded_graph",
     "time_varying_delays",
     "verify",
 ]

@@ -81,7 +81,7 @@ def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = Non
     Parameters
     ----------
     value : array_like
-        Nested lists or an array of 0/1 integers or booleans.
+        Nested lists, an array or a scipy sparse matrix of 0/1 integers or booleans.
     key : str
         Name used in the error message.
     shape : tuple of int, optional
@@ -102,6 +102,8 @@ def as_binary(value, *, key: str = "matrix", shape: tuple[int, int] | None = Non
         ...
     qigraph.errors.InvalidInputError: S: expected entries 0 or 1, found 2 at [0, 1]
     """
+    if hasattr(value, "toarray") and hasattr(value, "nnz"):  # a scipy sparse matrix
+        value = value.toarray()
     try:
         arr = np.asarray(value)
     except (ValueError, TypeError):

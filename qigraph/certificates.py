@@ -64,7 +64,7 @@ from pathlib import Path
 from .errors import InvalidInputError
 from .io import Problem
 from .output import write_output
-from .plant import Plant, require_compatible
+from .plant import Plant, as_plant, require_compatible
 from .qi import check
 from .rational import format_rational
 from .structure import InformationStructure
@@ -131,6 +131,7 @@ def certify(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
             "arithmetic", expected="exact (only an exact verdict has a certificate: a "
             "structural or numeric one is not a statement about this plant's exact Markov "
             "parameters)", found=repr(arithmetic))
+    plant = as_plant(plant)
     require_compatible(plant, structure)
     report = check(plant, structure, arithmetic="exact", max_violations=1)
     tree = {"format": FORMAT, "problem": Problem(plant, structure).to_dict(),

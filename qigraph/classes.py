@@ -29,6 +29,7 @@ import numpy as np
 from . import binary
 from .errors import InvalidInputError
 from .limits import check_count, check_horizon, check_stacked
+from .rational import show
 from .report import Violation
 from .structure import InformationStructure
 
@@ -72,7 +73,9 @@ def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
     r"""Sensing topology :math:`S` with communication :math:`Z` (Lemma 4).
 
     :math:`Z(i, l) = 1` iff controller :math:`i` hears controller :math:`l` each step;
-    the diagonal is taken as 1 (memory).  Then
+    the diagonal is taken as 1 (memory).  ``Z`` may be a binary matrix (nested lists,
+    numpy, scipy sparse) or a networkx graph on the inputs ``0..m-1`` whose edge
+    ``(l, i)`` says that :math:`l` sends to :math:`i` (both ways for an undirected graph).  Then
     :math:`S_{k,j} = Z^{\min(\mathcal D(Z), k-j)} S`, where :math:`\mathcal D(Z)` is
     :func:`communication_diameter`.
 
@@ -86,7 +89,7 @@ def sensing_communication(S, Z, *, horizon: int) -> InformationStructure:
     """
     S = binary.as_binary(S, key="S")
     m, p = S.shape
-    Z = binary.as_binary(Z, key="Z", shape=(m, m)) | binary.identity(m)
+    Z = binary.as_binary(_hears(Z, inputs=m), key="Z", shape=(m, m)) | binary.identity(m)
     N = _horizon(horizon)
     D = communication_diameter(Z)
     stacked = _zeros(m, p, N)
@@ -218,6 +221,23 @@ def _event(item, *, key: str, width: int, N: int, m: int, p: int) -> tuple[int, 
             key, expected=f"{fields} with 0 <= j <= k < {N}, 0 <= a < {m}, 0 <= b < {p}",
             found=repr(list(item)))
     return k, a, j, b
+
+
+def _hears(Z, *, inputs: int):
+    """``Z`` as a matrix: a networkx graph's edge ``(l, i)`` is ``Z[i, l] = 1``."""
+    if not (hasattr(Z, "nodes") and hasattr(Z, "edges") and hasattr(Z, "is_directed")):
+        return Z
+    nodes = list(Z.nodes)
+    if any(isinstance(v, bool) or not isinstance(v, int | np.integer) or not 0 <= v < inputs
+           for v in nodes):
+        raise InvalidInputError("Z", expected=f"a graph on the inputs 0..{inputs - 1}",
+                                found=f"nodes {show(nodes)}")
+    out = np.zeros((inputs, inputs), dtype=bool)
+    for l, i in Z.edges():  # noqa: E741 - l sends to i
+        out[i, l] = True
+        if not Z.is_directed():
+            out[l, i] = True
+    return out
 
 
 def communication_diameter(Z) -> int:

@@ -47,7 +47,7 @@ class Chain:
     violation : Violation
     path : tuple of Node
         The four nodes ``("y", b, j), ("u", d, h-g-1), ("y", c, h), ("u", a, k)`` of the
-        information-plant-information path in :func:`qigraph.graph.time_expanded_graph`.
+        information-plant-information path in :func:`qigraph.time_expanded_graph`.
     missing : tuple of Node
         The absent direct edge ``(("y", b, j), ("u", a, k))``.
     """

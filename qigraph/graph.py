@@ -16,17 +16,52 @@ QI is *path closure*: every information-plant-information path
 
 from __future__ import annotations
 
-import networkx as nx
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from .plant import NUMERIC_RTOL, as_plant, require_compatible
 from .report import Violation
 from .structure import InformationStructure
 
-__all__ = ["time_expanded_graph", "path_closure", "diameter"]
+if TYPE_CHECKING:  # networkx is imported where a graph is built, not with qigraph
+    import networkx as nx
+
+__all__ = ["time_expanded_graph", "from_patterns", "path_closure", "diameter"]
 
 
-def time_expanded_graph(structure: InformationStructure, deltas) -> nx.DiGraph:
-    r"""Build the time-expanded graph from a structure and Markov patterns.
+def time_expanded_graph(plant, structure: InformationStructure, *, arithmetic: str = "exact",
+                        rtol: float = NUMERIC_RTOL) -> nx.DiGraph:
+    r"""The time-expanded graph of ``plant`` and ``structure`` (a networkx ``DiGraph``).
+
+    Nodes ``("y", b, j)`` and ``("u", a, k)``; information edges where
+    :math:`S_{k,j}(a, b) = 1` and plant edges where :math:`\Delta_{h-l-1}(c, d) = 1`,
+    with their ``kind`` (and ``g``); see the module docstring.  Sparse(S) is QI iff every
+    information-plant-information path has its direct information edge.
+
+    Parameters
+    ----------
+    plant : Plant or control.StateSpace
+    structure : InformationStructure
+    arithmetic, rtol
+        How the Markov patterns are computed, as in :func:`qigraph.check`.
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> G = qg.time_expanded_graph(qg.Plant([[0]], [[1]]), qg.sensing([[1]], horizon=2))
+    >>> G.number_of_nodes(), sorted(G.edges(data="kind"))[0]
+    (4, (('u', 0, 0), ('y', 0, 1), 'plant'))
+    """
+    plant = as_plant(plant)
+    require_compatible(plant, structure)
+    deltas = plant.markov_patterns(max(structure.horizon - 1, 0), arithmetic=arithmetic,
+                                   rtol=rtol)
+    return from_patterns(structure, deltas)
+
+
+def from_patterns(structure: InformationStructure, deltas) -> nx.DiGraph:
+    r"""The time-expanded graph from a structure and Markov patterns.
 
     Parameters
     ----------
@@ -39,10 +74,12 @@ def time_expanded_graph(structure: InformationStructure, deltas) -> nx.DiGraph:
     --------
     >>> import qigraph as qg
     >>> st = qg.sensing([[1]], horizon=2)
-    >>> G = time_expanded_graph(st, [np.array([[True]])])
+    >>> G = from_patterns(st, [np.array([[True]])])
     >>> sorted(G.edges(data="kind"))[:2]
     [(('u', 0, 0), ('y', 0, 1), 'plant'), (('y', 0, 0), ('u', 0, 0), 'information')]
     """
+    import networkx as nx
+
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     G = nx.DiGraph(horizon=N, inputs=m, outputs=p)
     G.add_nodes_from((("y", b, t) for t in range(N) for b in range(p)), kind="output")
@@ -77,7 +114,7 @@ def path_closure(G: nx.DiGraph, *, max_violations: int | None = None
     --------
     >>> import qigraph as qg
     >>> st = qg.sensing([[1, 0], [0, 1]], horizon=2)
-    >>> G = time_expanded_graph(st, [np.array([[0, 1], [0, 0]], bool)])
+    >>> G = from_patterns(st, [np.array([[0, 1], [0, 0]], bool)])
     >>> paths, missing, violations = path_closure(G)
     >>> paths, missing, violations[0].entry
     (1, 1, (1, 0, 0, 1))
@@ -114,6 +151,8 @@ def diameter(Z) -> int:
     >>> diameter(np.array([[1, 0, 0], [1, 1, 0], [0, 1, 1]]))
     2
     """
+    import networkx as nx
+
     Z = np.asarray(Z, dtype=bool)
     # Z[i, l] = 1 means i hears l: information flows along the edge l -> i.
     G = nx.DiGraph()

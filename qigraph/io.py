@@ -25,7 +25,7 @@ from . import classes
 from .errors import InvalidInputError, require_keys, require_table
 from .limits import check_horizon, check_stacked, read_text
 from .output import write_output
-from .plant import Plant, require_compatible
+from .plant import Plant, as_plant, require_compatible
 from .rational import FloatText, show
 from .structure import InformationStructure
 
@@ -64,6 +64,7 @@ class Problem:
     """
 
     def __init__(self, plant: Plant, structure: InformationStructure, *, control=None):
+        plant = as_plant(plant)
         require_compatible(plant, structure)
         if control is not None:
             from .synthesis.control import Control

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import binary
 from .errors import InvalidInputError
-from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
+from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, require_compatible
 from .structure import InformationStructure
 
 __all__ = ["closure", "close_stacked", "maximal_subset", "maximum_subset",
@@ -261,6 +261,7 @@ def _patterns(plant: Plant, structure: InformationStructure, *, arithmetic: str,
     if arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
                                 found=repr(arithmetic))
+    plant = as_plant(plant)
     require_compatible(plant, structure)
     return plant.markov_patterns(max(structure.horizon - 1, 0), arithmetic=arithmetic,
                                  rtol=NUMERIC_RTOL if rtol is None else rtol)

@@ -21,6 +21,7 @@ Three arithmetics decide which entries of :math:`C A^g B` are zero
 from __future__ import annotations
 
 import math
+import warnings
 from fractions import Fraction
 
 import numpy as np
@@ -28,11 +29,11 @@ import numpy as np
 from . import binary
 from .errors import InvalidInputError
 from .limits import check_count, check_horizon
-from .rational import RationalMatrix, show
+from .rational import FloatWarning, RationalMatrix, show
 from .structure import InformationStructure
 
-__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "check_rtol", "require_compatible",
-           "require_signals"]
+__all__ = ["Plant", "ARITHMETICS", "NUMERIC_RTOL", "as_plant", "check_rtol",
+           "require_compatible", "require_signals"]
 
 ARITHMETICS = ("exact", "structural", "numeric")
 """The arithmetics in which Markov patterns can be computed."""
@@ -48,16 +49,30 @@ class Plant:
     at their exact binary value).  The matrices are stored as read-only numpy object
     arrays of :class:`~fractions.Fraction`.
 
+    The names are the paper's (its equation (1)), which differ from python-control's:
+    here :math:`D` is how the *disturbance* :math:`w_k` enters the state and :math:`H`
+    how it enters the output; the plant has no feedthrough from :math:`u_k` to
+    :math:`y_k` (python-control's ``D``), since :math:`\mathbf{CB}` is strictly block
+    lower triangular in the paper's model.  Use :meth:`from_statespace` for a
+    python-control system.
+
     Parameters
     ----------
     A : array_like, (n, n)
     B : array_like, (n, m)
+        How the controlled inputs :math:`u_k` enter the state.
     C : array_like, (p, n), optional
         Default :math:`I_n`.
     D : array_like, (n, n_w), optional
-        Default :math:`I_n`.
+        How the disturbance :math:`w_k` enters the state (not a feedthrough).  Default
+        :math:`I_n`.
     H : array_like, (p, n_w), optional
-        Default zero.
+        How the disturbance enters the output.  Default zero.
+    floats : {"exact", "decimal"}
+        How Python and numpy floats are read: at their exact binary value (the default;
+        a :class:`~qigraph.rational.FloatWarning` names the first float whose binary
+        value is not the decimal it prints as, since ``0.2`` then is not ``1/5`` and a
+        cancellation may be lost), or as the decimals they print as.
 
     Attributes
     ----------
@@ -85,25 +100,32 @@ class Plant:
     (array([[False]]), array([[ True]]))
     """
 
-    def __init__(self, A, B, C=None, *, D=None, H=None):
-        A = RationalMatrix.of(A, key="A")
+    def __init__(self, A, B, C=None, *, D=None, H=None, floats: str = "exact"):
+        notes: list[str] = []
+        A = RationalMatrix.of(A, key="A", floats=floats, notes=notes)
         n = A.shape[0]
         if A.shape != (n, n):
             raise InvalidInputError("A", expected="a square matrix", found=f"shape {A.shape}")
         if n == 0:
             raise InvalidInputError("A", expected="at least one state", found="an empty matrix")
-        B = RationalMatrix.of(B, key="B", shape=(n, None))
+        B = RationalMatrix.of(B, key="B", shape=(n, None), floats=floats, notes=notes)
         if B.shape[1] == 0:
             raise InvalidInputError("B", expected="at least one input", found="0 columns")
-        C = RationalMatrix.identity(n) if C is None else RationalMatrix.of(C, key="C",
-                                                                           shape=(None, n))
+        C = RationalMatrix.identity(n) if C is None else RationalMatrix.of(
+            C, key="C", shape=(None, n), floats=floats, notes=notes)
         if C.shape[0] == 0:
             raise InvalidInputError("C", expected="at least one output", found="0 rows")
-        D = RationalMatrix.identity(n) if D is None else RationalMatrix.of(D, key="D",
-                                                                           shape=(n, None))
+        D = RationalMatrix.identity(n) if D is None else RationalMatrix.of(
+            D, key="D", shape=(n, None), floats=floats, notes=notes)
         nw, p = D.shape[1], C.shape[0]
-        H = RationalMatrix.zeros(p, nw) if H is None else RationalMatrix.of(H, key="H",
-                                                                            shape=(p, nw))
+        H = RationalMatrix.zeros(p, nw) if H is None else RationalMatrix.of(
+            H, key="H", shape=(p, nw), floats=floats, notes=notes)
+        if notes:
+            more = f" (and {len(notes) - 1} more entries like it)" if len(notes) > 1 else ""
+            warnings.warn(FloatWarning(
+                f"{notes[0]}{more}; pass such numbers as strings or Fractions, or "
+                "Plant(..., floats='decimal') to read floats as the decimals they print as"),
+                stacklevel=2)
         self._matrices = {"A": A, "B": B, "C": C, "D": D, "H": H}
         self._patterns: dict[tuple[str, float], list[np.ndarray]] = {}
 
@@ -115,6 +137,83 @@ class Plant:
                  doc=":math:`D`, ``(n, n_w)``: how the disturbance enters the state.")
     H = property(lambda self: self._matrices["H"].fractions(),
                  doc=":math:`H`, ``(p, n_w)``: how the disturbance enters the output.")
+
+    @classmethod
+    def from_statespace(cls, sys, *, disturbances=None, floats: str = "decimal") -> Plant:
+        """A plant from a discrete-time python-control ``StateSpace`` system.
+
+        The system's inputs are the controlled inputs :math:`u`, except those listed in
+        ``disturbances``, which become the disturbance :math:`w`: their columns of the
+        system's ``B`` are this plant's :math:`D`, and their columns of its feedthrough
+        are :math:`H`.  Without ``disturbances``, :math:`D = I` and :math:`H = 0` (the
+        defaults of :class:`Plant`).
+
+        Parameters
+        ----------
+        sys : control.StateSpace
+            Discrete time (``dt`` True or positive), with no feedthrough from the
+            controlled inputs to the outputs.
+        disturbances : sequence of int or str, optional
+            Indices or labels of the system's inputs that are disturbances.
+        floats : {"decimal", "exact"}
+            How the system's float matrices are read (see :class:`Plant`); python-control
+            holds floats, and ``"decimal"`` reads ``0.2`` as ``1/5``.
+
+        Raises
+        ------
+        InvalidInputError
+            A continuous-time system (discretize it with ``control.sample_system``), a
+            nonzero feedthrough from a controlled input, or an unknown disturbance.
+
+        Examples
+        --------
+        >>> import control
+        >>> sys = control.ss([[0.5, 0], [1, 0.5]], [[1, 0.1], [0, 0]], [[0, 1]], 0, dt=1)
+        >>> plant = Plant.from_statespace(sys, disturbances=[1])
+        >>> plant.m, plant.nw, plant.A[0, 0], plant.D[0, 0]
+        (1, 1, Fraction(1, 2), Fraction(1, 10))
+        >>> Plant.from_statespace(control.ss([[0]], [[1]], [[1]], 0))
+        Traceback (most recent call last):
+            ...
+        qigraph.errors.InvalidInputError: sys: expected a discrete-time system (dt True or > 0), found continuous time (dt = 0); discretize it first, e.g. control.sample_system(sys, Ts)
+        """
+        for name in ("A", "B", "C", "D", "dt"):
+            if not hasattr(sys, name):
+                raise InvalidInputError("sys", expected="a python-control StateSpace system",
+                                        found=f"{type(sys).__name__} without {name!r}")
+        dt = sys.dt
+        if dt is None or (dt is not True and not dt > 0):
+            found = ("continuous time (dt = 0)" if dt == 0 else
+                     f"dt = {dt!r} (neither continuous nor discrete)")
+            raise InvalidInputError(
+                "sys", expected="a discrete-time system (dt True or > 0)",
+                found=f"{found}; discretize it first, e.g. control.sample_system(sys, Ts)")
+        B, feedthrough = np.asarray(sys.B), np.asarray(sys.D)
+        inputs = B.shape[1]
+        labels = list(getattr(sys, "input_labels", None) or [])
+        chosen = []
+        for w in disturbances or ():
+            if isinstance(w, str) and w in labels:
+                w = labels.index(w)
+            if isinstance(w, bool) or not isinstance(w, int | np.integer) or not 0 <= w < inputs:
+                raise InvalidInputError("disturbances", expected=f"input indices 0..{inputs - 1}"
+                                        + (f" or labels {labels}" if labels else ""),
+                                        found=show(w))
+            chosen.append(int(w))
+        controls = [i for i in range(inputs) if i not in chosen]
+        if not controls:
+            raise InvalidInputError("disturbances", expected="at least one controlled input",
+                                    found="every input listed")
+        direct = np.argwhere(feedthrough[:, controls] != 0)
+        if direct.size:
+            y, u = (int(i) for i in direct[0])
+            raise InvalidInputError(
+                "sys", expected="no feedthrough from the controlled inputs (the system's D "
+                "zero there): in the paper's model y_k = C x_k + H w_k, so u_k cannot act on "
+                "y_k and the controller has no algebraic loop",
+                found=f"D[{y}][{controls[u]}] = {feedthrough[y, controls[u]]!r}")
+        extra = {} if not chosen else {"D": B[:, chosen], "H": feedthrough[:, chosen]}
+        return cls(np.asarray(sys.A), B[:, controls], np.asarray(sys.C), floats=floats, **extra)
 
     def rational(self, name: str) -> RationalMatrix:
         """The exact matrix ``name`` (one of ``"A"``, ``"B"``, ``"C"``, ``"D"``, ``"H"``)
@@ -301,6 +400,24 @@ def check_rtol(rtol) -> float:
     if value is None or not (math.isfinite(value) and value >= 0):
         raise InvalidInputError("rtol", expected="a finite number >= 0", found=show(rtol))
     return value
+
+
+def as_plant(plant) -> Plant:
+    """``plant`` itself, or a python-control ``StateSpace`` system converted by
+    :meth:`Plant.from_statespace` (no disturbance inputs, floats read as decimals): what
+    every function that takes a plant accepts.
+
+    Examples
+    --------
+    >>> import control
+    >>> as_plant(control.ss([[1]], [[1]], [[1]], 0, dt=1))
+    Plant(n=1, m=1, p=1, nw=1)
+    """
+    if isinstance(plant, Plant):
+        return plant
+    if all(hasattr(plant, name) for name in ("A", "B", "C", "D", "dt")):
+        return Plant.from_statespace(plant)
+    return plant  # require_compatible names what it is
 
 
 def require_compatible(plant, structure) -> None:

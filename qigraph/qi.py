@@ -44,7 +44,7 @@ from . import binary
 from .classes import REDUCED_TESTS
 from .errors import InvalidInputError
 from .limits import MAX_SAMPLES, check_count
-from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, check_rtol, require_compatible
+from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
 from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
@@ -134,6 +134,7 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
 
         _check_limit(max_violations)
         return analyze(plant, structure, max_violations=max_violations)
+    plant = as_plant(plant)
     require_compatible(plant, structure)
     _check_limit(max_violations)
     if method == "sampling":
@@ -345,9 +346,9 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
 
 def _graph(plant: Plant, structure: InformationStructure, deltas, *,
            limit: int | None) -> Outcome:
-    from .graph import path_closure, time_expanded_graph
+    from .graph import from_patterns, path_closure
 
-    return path_closure(time_expanded_graph(structure, deltas), max_violations=limit)
+    return path_closure(from_patterns(structure, deltas), max_violations=limit)
 
 
 def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
@@ -412,6 +413,7 @@ def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
     >>> [str(q) for q in theorem_inequalities(qg.Plant([[0]], [[1]]), st)]
     ['S_{1,1} Delta_0 S_{0,0} <= S_{1,0}', 'S_{2,1} Delta_0 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,0} <= S_{2,0}', 'S_{2,2} Delta_1 S_{0,0} <= S_{2,0}', 'S_{2,2} Delta_0 S_{1,1} <= S_{2,1}']
     """
+    plant = as_plant(plant)
     require_compatible(plant, structure)
     N = structure.horizon
     deltas = plant.markov_patterns(max(N - 1, 0), arithmetic=arithmetic, rtol=rtol)

@@ -39,9 +39,9 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["MAX_DIGITS", "MAX_EXPONENT", "TEXT_DIGITS", "FloatText", "RationalMatrix",
-           "as_fraction", "as_rational_matrix", "exponent_ok", "format_rational",
-           "int_text", "show"]
+__all__ = ["FLOATS", "MAX_DIGITS", "MAX_EXPONENT", "TEXT_DIGITS", "FloatText", "FloatWarning",
+           "RationalMatrix", "as_fraction", "as_rational_matrix", "exponent_ok", "float_note",
+           "format_rational", "int_text", "show"]
 
 
 MAX_EXPONENT = 4300
@@ -161,8 +161,12 @@ def show(x, *, limit: int = 40, quote: bool = True) -> str:
     return f"{text[:20]}... ({len(text)} characters)"
 
 
-def as_fraction(value, *, key: str = "value") -> Fraction:
+def as_fraction(value, *, key: str = "value", floats: str = "exact") -> Fraction:
     """Convert one number to an exact :class:`~fractions.Fraction` (the module's policy).
+
+    ``floats`` says how a Python or numpy float is read: ``"exact"``, at its exact
+    binary value (``0.1`` is ``3602879701896397/36028797018963968``), or ``"decimal"``,
+    as the shortest decimal that prints as it (``0.1`` is ``1/10``).
 
     Examples
     --------
@@ -194,7 +198,7 @@ def as_fraction(value, *, key: str = "value") -> Fraction:
             f = float(value)
             if not math.isfinite(f):
                 raise InvalidInputError(key, expected="a finite number", found=repr(f))
-            out = Fraction(f)
+            out = Fraction(f) if _check_floats(floats) == "exact" else Fraction(_decimal(value))
     else:
         found = type(value).__name__
         if hasattr(value, "free_symbols"):
@@ -204,6 +208,48 @@ def as_fraction(value, *, key: str = "value") -> Fraction:
         raise InvalidInputError(key, expected=f"a number of at most {MAX_DIGITS} digits",
                                 found=show(out))
     return out
+
+
+FLOATS = ("exact", "decimal")
+"""How Python and numpy floats are read (:func:`as_fraction`, ``floats=``)."""
+
+
+class FloatWarning(UserWarning):
+    """A Python float was read at its exact binary value, which is not the decimal it
+    prints as (``0.2`` is ``3602879701896397/18014398509481984``): a cancellation the
+    decimals would have had may be missing.  Write such numbers as strings (``"0.2"``)
+    or Fractions, or read floats as decimals with ``floats="decimal"``."""
+
+
+def _check_floats(floats) -> str:
+    if floats not in FLOATS:
+        raise InvalidInputError("floats", expected="'exact' or 'decimal'", found=show(floats))
+    return floats
+
+
+def _decimal(value) -> str:
+    """The shortest decimal that prints as the float ``value`` (numpy's own for numpy
+    floats, so that float32 0.1 is 0.1)."""
+    return str(value) if isinstance(value, np.floating) else repr(float(value))
+
+
+def float_note(value, *, key: str) -> str | None:
+    """If ``value`` is a float whose exact binary value is not the decimal it prints as,
+    the sentence that says so; else None.
+
+    Examples
+    --------
+    >>> print(float_note(0.2, key="plant.A[0][0]"))
+    plant.A[0][0] = 0.2 is a float, read at its exact binary value 3602879701896397/18014398509481984
+    >>> float_note(0.5, key="A[0][0]") is None
+    True
+    """
+    if not isinstance(value, float | np.floating) or not math.isfinite(value):
+        return None
+    exact = Fraction(float(value))
+    if exact == Fraction(_decimal(value)):
+        return None
+    return f"{key} = {_decimal(value)} is a float, read at its exact binary value {show(exact)}"
 
 
 def _parse(text: str, *, key: str) -> Fraction:
@@ -298,12 +344,15 @@ class RationalMatrix:
         self._fractions = None
 
     @classmethod
-    def of(cls, value, *, key: str, shape: tuple[int | None, int | None] | None = None
-           ) -> RationalMatrix:
+    def of(cls, value, *, key: str, shape: tuple[int | None, int | None] | None = None,
+           floats: str = "exact", notes: list | None = None) -> RationalMatrix:
         """Validate and convert a matrix (nested lists, a numpy, sympy or flint matrix, or
         a :class:`RationalMatrix`) to an exact :class:`RationalMatrix`.
 
-        ``shape`` may hold ``None`` for a free dimension.
+        ``shape`` may hold ``None`` for a free dimension.  ``floats`` is as for
+        :func:`as_fraction`; with ``"exact"``, the :func:`float_note` of every float
+        entry whose binary value is not its decimal is appended to ``notes`` (when given),
+        so that the caller can warn once (:class:`FloatWarning`).
 
         Raises
         ------
@@ -321,7 +370,8 @@ class RationalMatrix:
             out = value
         else:
             flat, rows, cols = _flatten(value, key)
-            out = _from_flat(flat, rows, cols, key=key)
+            out = _from_flat(flat, rows, cols, key=key, floats=_check_floats(floats),
+                             notes=notes)
         r, c = out.shape
         if shape is not None:
             if shape[0] is not None and r != shape[0]:
@@ -438,7 +488,8 @@ def _flatten(value, key: str) -> tuple[list, int, int]:
     return flat, len(value), cols
 
 
-def _from_flat(flat: list, rows: int, cols: int, *, key: str) -> RationalMatrix:
+def _from_flat(flat: list, rows: int, cols: int, *, key: str, floats: str = "exact",
+               notes: list | None = None) -> RationalMatrix:
     kinds = set(map(type, flat))
     if kinds <= {int}:
         if flat and not (-_LIMIT < min(flat) and max(flat) < _LIMIT):
@@ -450,7 +501,12 @@ def _from_flat(flat: list, rows: int, cols: int, *, key: str) -> RationalMatrix:
         if fast is not None:
             numerators, denominator = fast
             return RationalMatrix(numerators.reshape(rows, cols), denominator)
-    values = [as_fraction(x, key=_entry(key, i, cols)) for i, x in enumerate(flat)]
+    values = [as_fraction(x, key=_entry(key, i, cols), floats=floats)
+              for i, x in enumerate(flat)]
+    if notes is not None and floats == "exact" and kinds & {float, np.float64, np.float32,
+                                                            np.float16, np.longdouble}:
+        notes.extend(note for i, x in enumerate(flat)
+                     if (note := float_note(x, key=_entry(key, i, cols))) is not None)
     denominator = math.lcm(*(x.denominator for x in values)) if values else 1
     numerators = np.array([x.numerator * (denominator // x.denominator) for x in values],
                           dtype=object).reshape(rows, cols)

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 import qigraph as qg
 from qigraph.cli import main
 from qigraph.explain import Chain, explain
-from qigraph.graph import time_expanded_graph
+from qigraph.graph import from_patterns
 
 from . import definition
 from .cli import ROOT, at_root  # noqa: F401 (at_root: autouse)
@@ -31,7 +31,7 @@ def test_chains_are_paths_without_the_direct_edge(case):
     assert why.qi == (not expected)
     assert [c.violation.entry for c in why.chains] == sorted(expected)
     deltas = definition.markov_patterns(plant, max(structure.horizon - 1, 0))
-    G = time_expanded_graph(structure, deltas)
+    G = from_patterns(structure, deltas)
     for chain in why.chains:
         nodes = chain.path
         kinds = [G.edges[u, v]["kind"] for u, v in zip(nodes, nodes[1:], strict=False)]

@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 
 import qigraph as qg
-from qigraph.graph import path_closure, time_expanded_graph
+from qigraph.graph import from_patterns, path_closure
 
 from . import definition
 from .strategies import cases, examples
@@ -19,7 +19,7 @@ def test_nodes_edges_and_attributes(case):
     plant, structure = case.plant, case.structure
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     deltas = definition.markov_patterns(plant, max(N - 1, 0))
-    G = time_expanded_graph(structure, deltas)
+    G = from_patterns(structure, deltas)
     assert G.number_of_nodes() == N * (m + p)
     assert {n for n in G if n[0] == "y"} == {("y", b, t) for b in range(p) for t in range(N)}
     assert {n for n in G if n[0] == "u"} == {("u", a, t) for a in range(m) for t in range(N)}
@@ -49,18 +49,18 @@ def test_path_closure_on_a_tiny_hand_case():
     assert [int(d[0, 0]) for d in deltas] == [1, 0]
     harmless = qg.InformationStructure.from_blocks(
         {(1, 0): [[1]], (2, 1): [[1]]}, horizon=3, inputs=1, outputs=1)
-    paths, missing, violations = path_closure(time_expanded_graph(harmless, deltas))
+    paths, missing, violations = path_closure(from_patterns(harmless, deltas))
     assert (paths, violations, missing) == (0, [], 0)
     bad = qg.InformationStructure.from_blocks(
         {(0, 0): [[1]], (1, 0): [[1]], (2, 1): [[1]]}, horizon=3, inputs=1, outputs=1)
-    paths, missing, violations = path_closure(time_expanded_graph(bad, deltas))
+    paths, missing, violations = path_closure(from_patterns(bad, deltas))
     # y_0 -> u_0 -> y_1 -> u_2 is the one path; y_0 -> u_2 is missing
     assert paths == 1 and missing == 1
     assert violations == [qg.Violation(k=2, h=1, g=0, j=0, a=0, c=0, d=0, b=0)]
     good = qg.InformationStructure.from_blocks(
         {(0, 0): [[1]], (1, 0): [[1]], (2, 1): [[1]], (2, 0): [[1]]},
         horizon=3, inputs=1, outputs=1)
-    paths, missing, violations = path_closure(time_expanded_graph(good, deltas))
+    paths, missing, violations = path_closure(from_patterns(good, deltas))
     assert (paths, violations, missing) == (1, [], 0)
     assert definition.violated_entries(plant, bad) == {(2, 0, 0, 0)}
     assert definition.is_qi(plant, good) and definition.is_qi(plant, harmless)
@@ -71,13 +71,13 @@ def test_path_closure_counts_every_path_and_caps_the_list():
     plant = qg.Plant([[0, 0], [0, 0]], [[1, 1], [1, 1]])
     deltas = plant.markov_patterns(1)
     full = qg.sensing(np.ones((2, 2), bool), horizon=2)
-    paths, missing, violations = path_closure(time_expanded_graph(full, deltas))
+    paths, missing, violations = path_closure(from_patterns(full, deltas))
     # u_1^a knows y_1^c (2 x 2), y_1^c is moved by u_0^d (2), u_0^d knows y_0^b (2): 16 paths
     assert (paths, violations, missing) == (16, [], 0)
     diag = qg.sensing(np.eye(2, dtype=bool), horizon=2)
-    paths, missing, violations = path_closure(time_expanded_graph(diag, deltas),
+    paths, missing, violations = path_closure(from_patterns(diag, deltas),
                                               max_violations=1)
     assert missing == 2 and len(violations) == 1
     assert violations[0].entry == (1, 0, 0, 1)
-    assert {v.entry for v in path_closure(time_expanded_graph(diag, deltas))[2]} == \
+    assert {v.entry for v in path_closure(from_patterns(diag, deltas))[2]} == \
         definition.violated_entries(plant, diag)
