@@ -12,7 +12,7 @@ Examples
 (False, 'corollary')
 """
 
-from .certificates import certify
+from .certificates import certify, write_certificate
 from .classes import (
     communication_diameter,
     delays,
@@ -33,7 +33,7 @@ from .symbolic import SymbolicPlant
 from .synthesis import Control, Disturbance, NotQIError, Synthesis, solve
 from .verifier import VerifyResult, verify
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ARITHMETICS",
@@ -71,4 +71,5 @@ __all__ = [
     "time_expanded_graph",
     "time_varying_delays",
     "verify",
+    "write_certificate",
 ]

@@ -132,3 +132,37 @@ def test_a_reader_closing_the_pipe_early_ends_the_run_quietly():
         err = proc.stderr.read().decode()
         assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err and err == ""
+
+
+def test_version(capsys):
+    import qigraph
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and capsys.readouterr().out == f"qigraph {qigraph.__version__}\n"
+
+
+def test_certify_several_files_into_a_directory(capsys, tmp_path):
+    code, out, err = run(capsys, "certify", EXAMPLE_1, FORGETTING, "--out", str(tmp_path))
+    assert code == 1 and err == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["not-qi-forgetting.cert.json",
+                                                          "paper-example-1.cert.json"]
+    import qigraph as qg
+
+    assert all(qg.verify(p).valid for p in tmp_path.iterdir())
+    assert [line.split(":")[0] for line in out.splitlines()] == [EXAMPLE_1, FORGETTING]
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "paper-example-1.toml").write_text(open(EXAMPLE_1).read())
+    code, _, err = run(capsys, "certify", EXAMPLE_1, str(tmp_path / "x" / "paper-example-1.toml"),
+                       "--out", str(tmp_path))
+    assert code == 2 and "would both write" in err
+
+
+def test_closure_json_lists_the_added_entries(capsys, tmp_path):
+    code, out, err = run(capsys, "closure", FORGETTING, "--out", str(tmp_path / "c.json"),
+                         "--format", "json")
+    assert code == 0 and err == ""
+    summary = json.loads(out)
+    assert summary == {"file": FORGETTING, "out": str(tmp_path / "c.json"),
+                       "operation": "closure", "arithmetic": "exact", "kind": "blocks",
+                       "entries_before": 14, "entries_after": 15, "added": [[2, 0, 0, 2]]}

@@ -19,10 +19,12 @@ import os
 import sys
 from collections.abc import Sequence
 
+from .. import __version__
 from ..errors import InvalidInputError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL", "EXIT_NO",
-           "EXIT_OK", "main", "positive", "report_error", "report_internal", "say"]
+           "EXIT_OK", "add_arithmetic", "add_format", "main", "positive", "report_error",
+           "report_internal", "say"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 128 + 13
@@ -43,6 +45,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="qigraph",
         description="Decide whether optimal robust distributed control under an information "
                     "structure is convex (quadratic invariance, Furieri and Kamgarpour).")
+    parser.add_argument("--version", action="version", version=f"qigraph {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
@@ -90,6 +93,26 @@ def report_error(exc: InvalidInputError, *, path: str) -> int:
     text = str(exc) if exc.source else f"{path}: {exc}"
     print(f"qigraph: error: {text}", file=sys.stderr)
     return EXIT_BAD_INPUT
+
+
+def add_arithmetic(cmd) -> None:
+    """The ``--arithmetic`` option, the same on every command."""
+    from ..plant import ARITHMETICS, NUMERIC_RTOL
+
+    cmd.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS),
+                     help="how the Markov patterns Struct(C A^g B) are computed: exact "
+                          "(default; rational arithmetic, cancellations are zeros), structural "
+                          "(the plant's graph: QI then holds for every plant with it) or "
+                          f"numeric (floats, relative tolerance {NUMERIC_RTOL:g})")
+
+
+def add_format(cmd, *formats: str) -> None:
+    """The ``--format`` option: ``text`` (default) and ``formats``."""
+    what = {"json": "json: one JSON object per file, on one line",
+            "latex": "latex: Theorem 1's inequalities and the S blocks for a paper"}
+    cmd.add_argument("--format", default="text", choices=["text", *formats],
+                     help="text (default): a report to read; "
+                          + "; ".join(what[f] for f in formats))
 
 
 def say(text: str, *, out: str) -> None:

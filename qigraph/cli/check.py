@@ -11,7 +11,7 @@ import json
 from ..errors import InvalidInputError
 from ..rational import show
 from ..report import plural
-from . import EXIT_NO, EXIT_OK, positive, report_error, report_internal
+from . import EXIT_NO, EXIT_OK, add_arithmetic, add_format, positive, report_error, report_internal
 
 __all__ = ["add_parser"]
 
@@ -24,16 +24,19 @@ LIST_VIOLATIONS = 20
 
 def add_parser(sub) -> None:
     """Register ``check`` on the ``argparse`` subparsers ``sub``."""
-    from ..plant import ARITHMETICS
     from ..qi import MAX_VIOLATIONS, METHODS
 
     check = sub.add_parser("check", help="decide QI for each problem file",
                            description="Decide QI for each problem file. Exit 0 if all are QI, "
                                        "1 if some are not, 2 on bad input.")
     check.add_argument("files", nargs="+", metavar="FILE", help="problem files (TOML or JSON)")
-    check.add_argument("--method", default="auto", choices=["auto", *METHODS])
-    check.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
-    check.add_argument("--format", default="text", choices=["text", "json"])
+    check.add_argument("--method", default="auto", choices=["auto", *METHODS],
+                       help="how QI is decided (default auto: the structure class's reduced "
+                            "test where there is one, else the stacked product test); every "
+                            "method gives the same verdict (sampling: with a stated error "
+                            "probability)")
+    add_arithmetic(check)
+    add_format(check, "json")
     check.add_argument("--max-violations", type=positive, default=MAX_VIOLATIONS, metavar="N",
                        help=f"violations to list per file, all counted (default {MAX_VIOLATIONS})")
     check.add_argument("--seed", type=_seed, default=None, metavar="N",

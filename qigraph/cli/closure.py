@@ -10,10 +10,11 @@ extension.  Exits 0 when written, 2 on bad input.
 from __future__ import annotations
 
 import argparse
+import json
 
 from ..errors import InvalidInputError
 from ..report import plural
-from . import EXIT_OK, report_error, say
+from . import EXIT_OK, add_arithmetic, add_format, report_error, say
 
 __all__ = ["add_parser"]
 
@@ -23,8 +24,6 @@ LIST_CHANGES = 10
 
 def add_parser(sub) -> None:
     """Register ``closure`` on the ``argparse`` subparsers ``sub``."""
-    from ..plant import ARITHMETICS
-
     cmd = sub.add_parser("closure", help="write the nearest QI structure as a problem file",
                          description="Write the QI closure of the structure (or, with --subset, "
                                      "a maximal QI sub-structure) as a problem file with the "
@@ -35,9 +34,11 @@ def add_parser(sub) -> None:
     cmd.add_argument("--maximum", action="store_true",
                      help="with --subset: a QI sub-structure with the most entries, by exact "
                           "search (structures of at most 18 entries)")
-    cmd.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
+    add_arithmetic(cmd)
+    add_format(cmd, "json")
     cmd.add_argument("--out", required=True, metavar="FILE",
-                     help="problem file to write (.json for JSON, else TOML)")
+                     help="problem file to write (.toml or .json; - for TOML on standard "
+                          "output)")
     cmd.set_defaults(run=_closure)
 
 
@@ -63,8 +64,18 @@ def _closure(args: argparse.Namespace) -> int:
     before, after = int(problem.structure.stacked().sum()), int(structure.stacked().sum())
     changed = problem.structure.stacked() ^ structure.stacked()
     m, p = structure.inputs, structure.outputs
-    names = [f"S_{{{r // m},{s // p}}}[{r % m}, {s % p}]" for r, s in zip(*changed.nonzero(),
-                                                                          strict=True)]
+    entries = [(int(r) // m, int(s) // p, int(r) % m, int(s) % p)
+               for r, s in zip(*changed.nonzero(), strict=True)]
+    if args.format == "json":
+        operation = ("maximum_subset" if args.maximum else "maximal_subset") if args.subset \
+            else "closure"
+        say(json.dumps({"file": args.file, "out": args.out, "operation": operation,
+                        "arithmetic": args.arithmetic, "kind": structure.kind,
+                        "entries_before": before, "entries_after": after,
+                        "removed" if args.subset else "added": [list(e) for e in entries]}),
+            out=args.out)
+        return EXIT_OK
+    names = [f"S_{{{k},{j}}}[{a}, {b}]" for k, j, a, b in entries]
     how = {"exact": "", "structural": " (structural arithmetic: QI for every plant with "
            "this graph)", "numeric": f" (numeric arithmetic, rtol {NUMERIC_RTOL:g})"}
     if args.subset:

@@ -10,23 +10,21 @@ import argparse
 import json
 
 from ..errors import InvalidInputError
-from . import EXIT_NO, EXIT_OK, positive, report_error
+from . import EXIT_NO, EXIT_OK, add_arithmetic, add_format, positive, report_error
 
 __all__ = ["add_parser"]
 
 
 def add_parser(sub) -> None:
     """Register ``explain`` on the ``argparse`` subparsers ``sub``."""
-    from ..plant import ARITHMETICS
-
     cmd = sub.add_parser("explain", help="each violation's signaling chain in words",
                          description="Explain why a structure is not QI: the signaling chain "
                                      "of each violated entry, grouped by block, its path in the "
                                      "time-expanded graph, and the entries the QI closure adds. "
                                      "Exit 0 if QI, 1 if not QI, 2 on bad input.")
     cmd.add_argument("file", metavar="FILE", help="problem file (TOML or JSON)")
-    cmd.add_argument("--format", default="text", choices=["text", "json"])
-    cmd.add_argument("--arithmetic", default="exact", choices=list(ARITHMETICS))
+    add_format(cmd, "json")
+    add_arithmetic(cmd)
     cmd.add_argument("--per-block", type=positive, default=3, metavar="N",
                      help="chains spelled out per block in text (all are counted; default 3)")
     cmd.set_defaults(run=_explain)
