@@ -48,7 +48,7 @@ def _certify(args: argparse.Namespace) -> int:
         if target in seen:
             return report_error(InvalidInputError(
                 "--out", expected="files of distinct names, one certificate each",
-                found=f"{seen[target]} and {path} would both write {target}",
+                found=f"two files would both write {Path(target).name}",
                 source=args.out), path=args.out)
         seen[target] = path
     try:
