@@ -166,3 +166,14 @@ def test_closure_json_lists_the_added_entries(capsys, tmp_path):
     assert summary == {"file": FORGETTING, "out": str(tmp_path / "c.json"),
                        "operation": "closure", "arithmetic": "exact", "kind": "blocks",
                        "entries_before": 14, "entries_after": 15, "added": [[2, 0, 0, 2]]}
+
+
+def test_jobs_check_files_in_worker_processes_in_the_order_given(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant\n")
+    files = [EXAMPLE_1, str(bad), FORGETTING, CANCELLATION] * 2
+    serial = run(capsys, "check", *files, "--format", "json")
+    parallel = run(capsys, "check", *files, "--format", "json", "--jobs", "3")
+    assert parallel == serial and serial[0] == 2
+    assert [json.loads(line)["file"] for line in serial[1].splitlines()] == [
+        f for f in files if f != str(bad)]

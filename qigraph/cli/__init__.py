@@ -23,8 +23,8 @@ from .. import __version__
 from ..errors import InvalidInputError
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL", "EXIT_NO",
-           "EXIT_OK", "add_arithmetic", "add_format", "main", "positive", "report_error",
-           "report_internal", "say"]
+           "EXIT_OK", "add_arithmetic", "add_format", "error_line", "internal_line", "main",
+           "positive", "report_error", "report_internal", "say"]
 
 EXIT_OK, EXIT_NO, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 128 + 13
@@ -75,23 +75,29 @@ class _Parser(argparse.ArgumentParser):
                                   f"(see {self.prog} --help)\n")
 
 
-def report_internal(exc: BaseException, *, path: str) -> int:
-    """Print the one line for an unexpected exception while working on ``path`` and
-    return :data:`EXIT_INTERNAL`."""
+def internal_line(exc: BaseException, *, path: str) -> str:
+    """The one line for an unexpected exception while working on ``path``."""
     text = str(exc).splitlines()[0] if str(exc) else ""
     if len(text) > 200:
         text = text[:160] + f"... ({len(text)} characters)"
-    name = type(exc).__name__
-    print(f"qigraph: internal error: {path}: {name}" + (f": {text}" if text else "")
-          + " (please report it; this is not a verdict)", file=sys.stderr)
+    return (f"qigraph: internal error: {path}: {type(exc).__name__}"
+            + (f": {text}" if text else "") + " (please report it; this is not a verdict)")
+
+
+def report_internal(exc: BaseException, *, path: str) -> int:
+    """Print :func:`internal_line` on standard error and return :data:`EXIT_INTERNAL`."""
+    print(internal_line(exc, path=path), file=sys.stderr)
     return EXIT_INTERNAL
 
 
+def error_line(exc: InvalidInputError, *, path: str) -> str:
+    """The one error line of ``exc`` (prefixed by ``path`` when the error names no file)."""
+    return f"qigraph: error: {str(exc) if exc.source else f'{path}: {exc}'}"
+
+
 def report_error(exc: InvalidInputError, *, path: str) -> int:
-    """Print ``exc`` as the one error line (prefixed by ``path`` when the error names no
-    file) and return :data:`EXIT_BAD_INPUT`."""
-    text = str(exc) if exc.source else f"{path}: {exc}"
-    print(f"qigraph: error: {text}", file=sys.stderr)
+    """Print :func:`error_line` on standard error and return :data:`EXIT_BAD_INPUT`."""
+    print(error_line(exc, path=path), file=sys.stderr)
     return EXIT_BAD_INPUT
 
 

@@ -7,11 +7,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from ..errors import InvalidInputError
 from ..rational import show
 from ..report import plural
-from . import EXIT_NO, EXIT_OK, add_arithmetic, add_format, positive, report_error, report_internal
+from . import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    EXIT_NO,
+    EXIT_OK,
+    add_arithmetic,
+    add_format,
+    error_line,
+    internal_line,
+    positive,
+    report_error,
+)
 
 __all__ = ["add_parser"]
 
@@ -43,6 +55,9 @@ def add_parser(sub) -> None:
                        help="sampling: the seed (default: fresh; the report gives the one used)")
     check.add_argument("--samples", type=positive, default=None, metavar="N",
                        help="sampling: pairs L, L' to draw at most (default 1)")
+    check.add_argument("--jobs", type=positive, default=1, metavar="N",
+                       help="check the files in N worker processes (default 1); the reports "
+                            "keep the order of the files")
     check.set_defaults(run=_check)
 
 
@@ -58,10 +73,6 @@ def _seed(text: str) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from ..io import load
-    from ..qi import check
-
-    status = EXIT_OK
     options = {}
     if args.method == "sampling":
         options = {"rng": args.seed, "samples": args.samples}
@@ -70,24 +81,49 @@ def _check(args: argparse.Namespace) -> int:
             "--seed" if args.seed is not None else "--samples",
             expected="only with --method sampling", found=f"--method {args.method}"),
             path=args.files[0])
-    for path in args.files:
-        try:
-            problem = load(path)
-            report = check(problem.plant, problem.structure, method=args.method,
-                           arithmetic=args.arithmetic, max_violations=args.max_violations,
-                           **options)
-            text = (json.dumps({"file": path, **report.to_dict()}) if args.format == "json"
-                    else _text(path, problem, report, arithmetic=args.arithmetic))
-        except InvalidInputError as exc:
-            status = max(status, report_error(exc, path=path))
-            continue
-        except Exception as exc:  # noqa: BLE001 - its own status; the next file is checked
-            status = max(status, report_internal(exc, path=path))
-            continue
-        if not report.qi:
-            status = max(status, EXIT_NO)
-        print(text, flush=True)
+    task = {"method": args.method, "arithmetic": args.arithmetic, "format": args.format,
+            "max_violations": args.max_violations, **options}
+    status = EXIT_OK
+    for code, text in _outcomes(args.files, task, jobs=args.jobs):
+        status = max(status, code)
+        print(text, file=sys.stderr if code >= EXIT_BAD_INPUT else sys.stdout, flush=True)
     return status
+
+
+def _outcomes(paths: list[str], task: dict, *, jobs: int):
+    """``(status, line)`` for each file, in the order of ``paths``: checked here one after
+    the other, or by ``jobs`` worker processes."""
+    if jobs == 1 or len(paths) == 1:
+        yield from (_one(path, task) for path in paths)
+        return
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    with ProcessPoolExecutor(max_workers=min(jobs, len(paths))) as pool:
+        futures = [pool.submit(_one, path, task) for path in paths]
+        for path, future in zip(paths, futures, strict=True):
+            try:
+                yield future.result()
+            except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                yield EXIT_INTERNAL, internal_line(exc, path=path)
+
+
+def _one(path: str, task: dict) -> tuple[int, str]:
+    """Check one file: ``(status, the line or report to print)``; never raises."""
+    from ..io import load
+    from ..qi import check
+
+    options = {k: v for k, v in task.items() if k != "format"}
+    try:
+        problem = load(path)
+        report = check(problem.plant, problem.structure, **options)
+        text = (json.dumps({"file": path, **report.to_dict()}) if task["format"] == "json"
+                else _text(path, problem, report, arithmetic=task["arithmetic"]))
+    except InvalidInputError as exc:
+        return EXIT_BAD_INPUT, error_line(exc, path=path)
+    except Exception as exc:  # noqa: BLE001 - its own status; the next file is checked
+        return EXIT_INTERNAL, internal_line(exc, path=path)
+    return (EXIT_OK if report.qi else EXIT_NO), text
 
 
 def _text(path: str, problem, report, *, arithmetic: str) -> str:
