@@ -49,6 +49,8 @@ __all__ = [
     "packed_product",
     "Packed",
     "or_product",
+    "Tile",
+    "DEFAULT_TILE",
     "pack",
     "unpack",
     "chain",
@@ -253,11 +255,57 @@ class Packed:
         return int(np.bitwise_count(self.words).sum())
 
 
-def or_product(A: Packed, B: Packed) -> Packed:
+@dataclass(frozen=True)
+class Tile:
+    """How the C kernel blocks a product (``qigraph/_bitkernel.c``): the output is computed
+    in tiles of ``rows`` rows by ``words`` 64-bit words, ``None`` taking the whole
+    dimension.
+
+    For each 64-bit word of the inner dimension the kernel builds the eight tables of its
+    bytes for the tile's columns (``8 * 256 * words`` words, meant to stay in L2) and ORs
+    them into every row of the tile, so a tile is read and written once per 64 inner
+    indices.  The result does not depend on the tile, only the speed and the work memory
+    (about ``rows * (words + 1.5 * nonzero words of a row of A)`` words per thread) do.
+
+    Examples
+    --------
+    >>> DEFAULT_TILE
+    Tile(rows=8192, words=48)
+    >>> Tile(rows=64, words=12)
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: tile.words: expected None or a positive multiple of 8, found 12
+    """
+
+    rows: int | None
+    words: int | None
+
+    def __post_init__(self):
+        if self.rows is not None and not (_is_int(self.rows) and self.rows >= 1):
+            raise InvalidInputError("tile.rows", expected="None or an integer >= 1",
+                                    found=repr(self.rows))
+        if self.words is not None and not (_is_int(self.words) and self.words >= 8
+                                           and self.words % 8 == 0):
+            raise InvalidInputError("tile.words", expected="None or a positive multiple of 8",
+                                    found=repr(self.words))
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, int | np.integer) and not isinstance(x, bool | np.bool_)
+
+
+DEFAULT_TILE = Tile(rows=8192, words=48)
+"""The tile :func:`or_product` uses unless told: the fastest measured by
+``benchmarks/kernel.py`` on the products of ``check(method="product")`` on a machine with
+2 MiB of L2 per core (the tables take 768 KiB)."""
+
+
+def or_product(A: Packed, B: Packed, *, tile: Tile = DEFAULT_TILE) -> Packed:
     """The boolean product of two packed matrices, packed.
 
     Uses the C kernel when it was built, sharing the rows of ``A`` out among threads (the
-    kernel releases the GIL); else :func:`counting_product`.
+    kernel releases the GIL), each computing its rows in tiles (:class:`Tile`); else
+    :func:`counting_product`.
 
     Examples
     --------
@@ -267,16 +315,22 @@ def or_product(A: Packed, B: Packed) -> Packed:
     """
     if A.columns != B.rows:
         raise ValueError(f"or_product: {A.columns} columns do not chain with {B.rows} rows")
+    if not isinstance(tile, Tile):
+        raise InvalidInputError("tile", expected="a qigraph.binary.Tile",
+                                found=type(tile).__name__)
     if _bitkernel is None:
         return Packed.of(counting_product(A.unpack(), B.unpack()))
-    rows = A.rows
-    out = np.zeros((rows, B.words.shape[1]), dtype=np.uint64)
+    rows, wb = A.rows, B.words.shape[1]
+    out = np.empty((rows, wb), dtype=np.uint64)
     threads = max(1, min(_THREADS, rows // 256))
     bounds = np.linspace(0, rows, threads + 1).astype(int).tolist()
+    tile_rows = max(1, rows) if tile.rows is None else int(tile.rows)
+    band = max(8, -(-wb // 8) * 8) if tile.words is None else int(tile.words)
+    a, b = np.ascontiguousarray(A.words), np.ascontiguousarray(B.words)
 
     def run(lo: int, hi: int) -> None:
-        _bitkernel.or_product(A.words[lo:hi], B.words, out[lo:hi], hi - lo, A.columns,
-                              A.words.shape[1], B.words.shape[1])
+        _bitkernel.or_product(a[lo:hi], b, out[lo:hi], hi - lo, A.columns, a.shape[1], wb,
+                              tile_rows, band)
 
     if threads == 1:
         run(0, rows)

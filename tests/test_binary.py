@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -62,15 +62,108 @@ def test_packed_kernel_on_awkward_shapes(shape):
         assert np.array_equal(binary.packed_product(X, Y), expected)
 
 
+SHAPES = st.integers(1, 140) | st.sampled_from([1, 2, 63, 64, 65])
+INNER = st.integers(0, 200) | st.sampled_from([1, 7, 9, 63, 64, 65, 127, 129])
+COLUMNS = st.integers(1, 700) | st.sampled_from([1, 63, 64, 65, 511, 512, 513])
+KINDS = ("random", "sparse", "dense", "causal", "upper", "banded", "empty")
+TILES = st.builds(binary.Tile, st.sampled_from([1, 2, 5, 64, None]),
+                  st.sampled_from([8, 16, None]))
+
+
+def kernel_operand(kind: str, rows: int, cols: int, rng: np.random.Generator) -> np.ndarray:
+    """A ``rows x cols`` operand of one kind; ``causal`` (lower), ``upper`` and ``banded``
+    scale the diagonal to the shape, as the stacked block-triangular matrices of the
+    checker (``upper`` makes rows of B zero in the first columns but not in the last, so
+    that some tables are skipped in one band and built in the next)."""
+    i = np.arange(rows)[:, None] * max(cols, 1) // max(rows, 1)
+    t = np.arange(cols)[None, :]
+    if kind == "dense":
+        return np.ones((rows, cols), bool)
+    if kind == "empty":
+        return np.zeros((rows, cols), bool)
+    density = {"random": rng.choice([0.05, 0.3, 0.7]), "sparse": 0.01}.get(kind, 0.6)
+    X = rng.random((rows, cols)) < density
+    if kind == "causal":
+        X &= t <= i
+    elif kind == "upper":
+        X &= t >= i
+    elif kind == "banded":
+        X &= np.abs(t - i) <= 9
+    return X
+
+
+@needs_kernel
+@settings(max_examples=examples(150))
+@given(SHAPES, INNER, COLUMNS, st.sampled_from(KINDS), st.sampled_from(KINDS), TILES,
+       st.integers(0, 2**32 - 1))
+@example(64, 200, 700, "dense", "upper", binary.Tile(64, 8), 0)  # tables skipped, then stale
+def test_tiled_kernel_equals_the_counting_product(rows, inner, cols, left, right, tile, seed):
+    """Every tile, on random, sparse, dense, triangular, banded and empty operands of odd
+    sizes (one row, 63/64/65 columns, inner dimensions off multiples of 8 and 64), gives
+    the float32 count product, with the padding bits of the result zero."""
+    rng = np.random.default_rng(seed)
+    X, Y = kernel_operand(left, rows, inner, rng), kernel_operand(right, inner, cols, rng)
+    P = binary.or_product(binary.Packed.of(X), binary.Packed.of(Y), tile=tile)
+    assert P.columns == cols and P.words.shape == (rows, -(-cols // 64))
+    assert np.array_equal(P.unpack(), binary.counting_product(X, Y))
+    assert np.array_equal(P.words, binary.pack(P.unpack()))  # zero padding
+
+
+@needs_kernel
+def test_kernel_overwrites_its_output_and_ignores_bits_past_the_inner_dimension():
+    """or_product hands the C kernel an uninitialised output: every word must be written,
+    and A's bits at or past `inner` (never set by pack) must not select rows of B."""
+    rng = np.random.default_rng(3)
+    X, Y = rng.random((70, 100)) < 0.2, rng.random((100, 130)) < 0.2
+    A, B = binary.pack(X), binary.pack(Y)
+    A[:, 1] |= np.uint64(1) << np.uint64(63)  # inner bit 127, past the 100 columns
+    for tile_rows, band in ((8, 8), (70, 16), (1000, 1000)):
+        out = np.full((70, B.shape[1]), np.uint64(2**64 - 1))
+        binary._bitkernel.or_product(A, B, out, 70, 100, A.shape[1], B.shape[1], tile_rows, band)
+        assert np.array_equal(binary.unpack(out, 130), binary.counting_product(X, Y))
+
+
+@needs_kernel
+@pytest.mark.parametrize("args, message", [
+    ((5, 0, 8), "tile_rows >= 1"), ((5, 5, 12), "band a positive multiple of 8"),
+    ((5, 5, 0), "band a positive multiple of 8"), ((1, 5, 8), "inconsistent sizes"),
+])
+def test_kernel_rejects_bad_sizes(args, message):
+    wa, tile_rows, band = args
+    A = np.zeros((4, 5), np.uint64)
+    with pytest.raises(ValueError, match=message):
+        binary._bitkernel.or_product(A, np.zeros((100, 2), np.uint64), np.zeros((4, 2), np.uint64),
+                                     4, 100, wa, 2, tile_rows, band)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"rows": 0, "words": 8}, "tile.rows: expected None or an integer >= 1, found 0"),
+    ({"rows": True, "words": 8}, "tile.rows: expected None or an integer >= 1, found True"),
+    ({"rows": 8, "words": 4}, "tile.words: expected None or a positive multiple of 8, found 4"),
+    ({"rows": 8, "words": 8.0}, "tile.words: expected None or a positive multiple of 8, found 8.0"),
+])
+def test_tile_errors_name_key_expected_and_found(kwargs, message):
+    with pytest.raises(InvalidInputError) as info:
+        binary.Tile(**kwargs)
+    assert str(info.value) == message
+
+
+def test_or_product_rejects_a_tile_that_is_not_a_tile():
+    I = binary.Packed.of(np.eye(2, dtype=bool))  # noqa: E741
+    with pytest.raises(InvalidInputError, match="tile: expected a qigraph.binary.Tile"):
+        binary.or_product(I, I, tile=(8, 8))
+
+
 def test_or_product_without_the_kernel_is_the_same(monkeypatch):
     """Packed operands, and the BLAS fallback of or_product when no kernel was built."""
     rng = np.random.default_rng(7)
     X, Y = rng.random((300, 130)) < 0.2, rng.random((130, 77)) < 0.2
     expected = (X.astype(np.int64) @ Y.astype(np.int64)) > 0
     A, B = binary.Packed.of(X), binary.Packed.of(Y)
-    results = [binary.or_product(A, B)]
+    results = [binary.or_product(A, B), binary.or_product(A, B, tile=binary.Tile(16, 8))]
     monkeypatch.setattr(binary, "_bitkernel", None)
     results.append(binary.or_product(A, B))
+    results.append(binary.or_product(A, B, tile=binary.Tile(16, 8)))
     for P in results:
         assert P.columns == 77 and np.array_equal(P.unpack(), expected)
         assert P.count() == int(expected.sum())
