@@ -14,8 +14,9 @@ Every QI method in qigraph goes through :func:`product` and :func:`excess`.
 The boolean product is computed exactly, one of two ways:
 
 * :func:`packed_product`: rows packed into 64-bit words and combined with bitwise OR
-  by a C kernel (``qigraph/_bitkernel.c``, the method of the Four Russians), which
-  skips zero bytes, so causal and sparse operands cost little;
+  by a C kernel (``qigraph/_bitkernel.c``, the method of the Four Russians, computed in
+  cache-sized tiles: :class:`Tile`), which skips zero bytes and zero tables, so causal
+  and sparse operands cost little;
 * :func:`counting_product`: the 0/1 operands multiplied in ``float32`` by BLAS, so
   each entry of the result is the *count* of index pairs with
   ``X[i,l] = Y[l,j] = 1``.  Counts are integers no larger than the inner dimension,

@@ -5,9 +5,11 @@ Three arithmetics decide which entries of :math:`C A^g B` are zero
 (DESIGN.md, Arithmetic):
 
 ``"exact"`` (the default)
-    :math:`C A^g B` in exact rational arithmetic (python-flint integer matrices after
-    clearing denominators, which does not change the zero pattern).  An entry that
-    vanishes by cancellation is zero.
+    :math:`C A^g B` in exact arithmetic: integer matrices after clearing denominators
+    (which does not change the zero pattern), computed modulo enough word-size primes
+    that their product exceeds twice a bound on the entries, so that an entry is zero
+    exactly when all its residues are.  An entry that vanishes by cancellation is zero.
+    Identity factors (:math:`B = I`, :math:`C = I`) are not multiplied by.
 ``"structural"``
     :math:`\mathrm{Struct}(C)\,\mathrm{Struct}(A)^g\,\mathrm{Struct}(B)` in boolean
     arithmetic: walks of length :math:`g` in the graph of the plant.  It contains the
@@ -21,6 +23,7 @@ Three arithmetics decide which entries of :math:`C A^g B` are zero
 from __future__ import annotations
 
 import math
+import threading
 from fractions import Fraction
 
 import numpy as np
@@ -37,6 +40,11 @@ ARITHMETICS = ("exact", "structural", "numeric")
 
 NUMERIC_RTOL = 1e-9
 """Default relative tolerance of the ``numeric`` arithmetic."""
+
+_MODULAR_WORK = 1 << 18
+"""Exact patterns are computed from residues (multi-modular) when n * n * max(m, p) times
+the number of patterns is at least this, else with python-flint's ``fmpz_mat``, faster for
+small plants (``benchmarks/markov.py``)."""
 
 
 class Plant:
@@ -207,16 +215,11 @@ class Plant:
 
     # -- the three arithmetics ------------------------------------------------------
     def _exact(self, *, start: int, stop: int, rtol: float):
-        import flint
-
-        A, B, C = (_integer_matrix(M, flint) for M in (self.A, self.B, self.C))
-        X = B
-        for _ in range(start):
-            X = A * X
-        for _ in range(start, stop):
-            entries = np.array((C * X).entries(), dtype=object)
-            yield (entries != 0).reshape(self.p, self.m)
-            X = A * X
+        A, B, C = (_integer_matrix(M) for M in (self.A, self.B, self.C))
+        B, C = (None if _is_identity(M) else M for M in (B, C))
+        small = self.n * self.n * max(self.m, self.p) * stop < _MODULAR_WORK
+        yield from (_fmpz_patterns if small else _modular_patterns)(A, B, C, start=start,
+                                                                   stop=stop)
 
     def _structural(self, *, start: int, stop: int, rtol: float):
         A, B, C = (binary.struct(M) for M in (self.A, self.B, self.C))
@@ -292,8 +295,179 @@ def _identity(n: int) -> np.ndarray:
     return out
 
 
-def _integer_matrix(M: np.ndarray, flint):
-    """``M`` times the lcm of its denominators, as a flint integer matrix."""
+def _integer_matrix(M: np.ndarray) -> np.ndarray:
+    """``M`` times the lcm of its denominators (which keeps its zero pattern), as an object
+    array of Python ints."""
     scale = math.lcm(*(x.denominator for x in M.flat)) if M.size else 1
-    entries = [int(x * scale) for x in M.flat]
-    return flint.fmpz_mat(M.shape[0], M.shape[1], entries)
+    return np.array([x.numerator * (scale // x.denominator) for x in M.flat],
+                    dtype=object).reshape(M.shape)
+
+
+def _is_identity(M: np.ndarray) -> bool:
+    return M.shape[0] == M.shape[1] and all(
+        x == (i == j) for (i, j), x in np.ndenumerate(M))
+
+
+# -- exact patterns from residues ---------------------------------------------------------
+# Struct(C A^g B) is computed modulo primes p_1, ..., p_K whose product exceeds twice a bound
+# M on |C A^g B| (entrywise, for every g needed): an integer x with |x| <= M < p_1 ... p_K
+# that every p_i divides is 0, so an entry is zero exactly when all its residues are.
+# Residues are float64, and every product is exact whatever the order of summation (BLAS):
+# its terms are integers and every partial sum is at most 2**52 in size.  Either A and C
+# are used as they are, for all primes at once (their entries are small: "shared"), or
+# reduced modulo each prime (p at most sqrt(2**52 / n)); the larger prime bound wins.
+
+_EXACT_FLOATS = 1 << 52
+"""Partial sums stay within this size; float64 holds every integer up to 2**53."""
+
+_ONE_THREAD = 1 << 18
+"""OpenBLAS runs a product of r x n by n x c on one thread when r*n*c is at most 2**18
+(interface/gemm.c); its threads wait for each other when other processes hold the cores
+(40 times slower on a loaded 2-core machine), so products are cut into such blocks."""
+
+_GROUP = 1 << 22
+"""At most this many residues of A^g B at once: the primes are taken in groups."""
+
+_PRIMES: dict[int, list[int]] = {}
+_PRIMES_LOCK = threading.Lock()
+
+
+def _primes(limit: int, *, product_above: int) -> list[int]:
+    """The largest primes at most ``limit``, descending, until their product exceeds
+    ``product_above`` (found once per limit; a prime listed twice would overstate the
+    product, hence the lock)."""
+    import flint
+
+    with _PRIMES_LOCK:
+        primes = _PRIMES.setdefault(limit, [])
+        product, count = 1, 0
+        while product <= product_above:
+            if count == len(primes):
+                q = primes[-1] - 1 if primes else limit
+                while q > 1 and not flint.fmpz(q).is_prime():
+                    q -= 1
+                if q < 2:
+                    raise ValueError(f"too few primes below {limit}")
+                primes.append(q)
+            product *= primes[count]
+            count += 1
+        return primes[:count]
+
+
+def _entry_bound(A: np.ndarray, B: np.ndarray | None, C: np.ndarray | None, *, count: int
+                 ) -> int:
+    r"""An upper bound on :math:`|C A^g B|` entrywise for :math:`0 \le g < count`
+    (``None``: an identity): :math:`\max_i (|C|\,|A|^g \beta)_i` with
+    :math:`\beta_k = \max_j |B_{kj}|`, since :math:`|A^g| \le |A|^g` entrywise."""
+    import flint
+
+    n = A.shape[0]
+    absA = flint.fmpz_mat(n, n, [abs(x) for x in A.flat])
+    b = flint.fmpz_mat(n, 1, [1] * n if B is None else
+                       [max((abs(x) for x in row), default=0) for row in B])
+    absC = None if C is None else flint.fmpz_mat(*C.shape, [abs(x) for x in C.flat])
+    bound = 0
+    for g in range(count):
+        bound = max(bound, max((b if absC is None else absC * b).entries(), default=0))
+        if g + 1 < count:
+            b = absA * b
+    return int(bound)
+
+
+def _residues(M: np.ndarray, primes: list[int]) -> np.ndarray:
+    """``M mod p`` in ``[0, p)`` for each prime, stacked along axis 1 (``(r, K, c)``), as
+    floats."""
+    if all(-(1 << 62) < x < (1 << 62) for x in M.flat):
+        R = np.mod(M.astype(np.int64)[:, None, :], np.array(primes, dtype=np.int64)[:, None])
+    else:
+        R = np.stack([(M % q).astype(np.int64) for q in primes], axis=1)
+    return R.astype(np.float64)
+
+
+def _reduce(Y: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """``Y mod P`` in place, exactly, for integer-valued ``|Y| + P <= 2**53``.
+
+    Rounding is monotonic and integers of that size are floats, so the float quotient
+    ``Y / P`` lies between ``floor(Y / P)`` and ``floor(Y / P) + 1``: its floor times ``P``
+    is an exact float within ``P`` of ``Y``, and ``Y`` minus it is in ``[-P, P)``."""
+    q = np.floor(Y / P)
+    np.multiply(q, P, out=q)
+    np.subtract(Y, q, out=Y)
+    np.add(Y, P, out=Y, where=Y < 0)
+    return Y
+
+
+def _times(F: np.ndarray, X: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out = F @ X`` (2-D) in blocks of columns that OpenBLAS runs on one thread."""
+    step = max(1, _ONE_THREAD // max(1, F.shape[0] * F.shape[1]))
+    for s in range(0, X.shape[1], step):
+        np.matmul(F, X[:, s:s + step], out=out[:, s:s + step])
+    return out
+
+
+def _fmpz_patterns(A: np.ndarray, B: np.ndarray | None, C: np.ndarray | None, *,
+                   start: int, stop: int) -> np.ndarray:
+    """:func:`_modular_patterns` in python-flint integer matrices: ``C A^g B`` itself."""
+    import flint
+
+    n = A.shape[0]
+    m = n if B is None else B.shape[1]
+    p = n if C is None else C.shape[0]
+    Af, X, Cf = (None if M is None else flint.fmpz_mat(*M.shape, list(M.flat))
+                 for M in (A, B, C))
+    if X is None:
+        X = flint.fmpz_mat(n, n, [int(i == j) for i in range(n) for j in range(n)])
+    out = np.zeros((max(stop - start, 0), p, m), dtype=bool)
+    for g in range(stop):
+        if g >= start:
+            entries = (X if Cf is None else Cf * X).entries()
+            out[g - start] = np.fromiter(map(bool, entries), bool, len(entries)).reshape(p, m)
+        if g + 1 < stop:
+            X = Af * X
+    return out
+
+
+def _modular_patterns(A: np.ndarray, B: np.ndarray | None, C: np.ndarray | None, *,
+                      start: int, stop: int) -> np.ndarray:
+    r""":math:`\mathrm{Struct}(C A^g B)` for ``start <= g < stop``, shape
+    ``(stop - start, p, m)``, from the integer matrices ``A``, ``B``, ``C`` (object arrays
+    of ints; ``None``: an identity, not multiplied by)."""
+    n = A.shape[0]
+    m = n if B is None else B.shape[1]
+    p = n if C is None else C.shape[0]
+    out = np.zeros((max(stop - start, 0), p, m), dtype=bool)
+    factors = A.flat if C is None else (*A.flat, *C.flat)
+    largest = max(abs(x) for x in factors)
+    shared = _EXACT_FLOATS // (n * largest + 1)
+    reduced = math.isqrt(_EXACT_FLOATS // n)
+    primes = _primes(max(shared, reduced), product_above=2 * _entry_bound(A, B, C, count=stop))
+    group = max(1, _GROUP // (n * max(m, p)))
+    for first in range(0, len(primes), group):
+        q = primes[first:first + group]
+        K = len(q)
+        P = np.repeat(np.array(q, dtype=np.float64), m)  # the modulus of each column of X
+        X = (np.tile(np.eye(n), K) if B is None else _residues(B, q).reshape(n, K * m))
+        if shared >= reduced:
+            Af = [A.astype(np.float64)] * K
+            Cf = None if C is None else [C.astype(np.float64)] * K
+        else:
+            Af = list(_residues(A, q).transpose(1, 0, 2))
+            Cf = None if C is None else list(_residues(C, q).transpose(1, 0, 2))
+        Y, Z = np.empty_like(X), None if C is None else np.empty((p, K * m))
+        for g in range(stop):
+            if g >= start:
+                R = X if C is None else _reduce(_apply(Cf, X, Z, m=m), P)
+                out[g - start] |= (R.reshape(p, K, m) != 0).any(axis=1)
+            if g + 1 < stop:
+                X, Y = _reduce(_apply(Af, X, Y, m=m), P), X
+    return out
+
+
+def _apply(F: list[np.ndarray], X: np.ndarray, out: np.ndarray, *, m: int) -> np.ndarray:
+    """``out[:, k m:(k+1) m] = F[k] @ X[:, k m:(k+1) m]`` for each prime k; one product
+    when the factors are all the same matrix."""
+    if all(f is F[0] for f in F):
+        return _times(F[0], X, out)
+    for k, f in enumerate(F):
+        _times(f, X[:, k * m:(k + 1) * m], out[:, k * m:(k + 1) * m])
+    return out

@@ -3,14 +3,16 @@ of the paper's Theorem 1 in each arithmetic."""
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
+from qigraph import plant as plant_module
 from qigraph.errors import InvalidInputError
 
 from . import definition
@@ -167,3 +169,130 @@ def test_stacked_cb_of_the_appendix_by_kronecker_products():
     expected = np.kron(eye, C).dot(E).dot(np.kron(eye, B))
     got = qg.Plant(A, B, C).stacked_cb(N)
     assert got.tolist() == [[Fraction(x) for x in row] for row in expected.tolist()]
+
+
+# -- the two exact paths: residues modulo primes, and python-flint integer matrices --------
+
+def exact_paths(plant: qg.Plant, count: int) -> list[np.ndarray]:
+    """The patterns of both exact paths of Plant._exact, whatever the dispatch would pick,
+    with and without the identity factors dropped."""
+    A, B, C = (plant_module._integer_matrix(M) for M in (plant.A, plant.B, plant.C))
+    B_, C_ = (None if plant_module._is_identity(M) else M for M in (B, C))
+    factors = [(B, C)] + ([(B_, C_)] if B_ is None or C_ is None else [])
+    return [path(A, b, c, start=0, stop=count)
+            for path in (plant_module._modular_patterns, plant_module._fmpz_patterns)
+            for b, c in factors]
+
+
+def fmpz_reference(A, B, C, count: int) -> list[np.ndarray]:
+    """Struct(C A^g B) in python-flint integer matrices, with nothing left out: the exact
+    path as it was before the residues (rational entries scaled to integers)."""
+    import flint
+
+    def integers(M):
+        M = [[Fraction(x) for x in row] for row in M]
+        scale = math.lcm(*(x.denominator for row in M for x in row))
+        return flint.fmpz_mat([[int(x * scale) for x in row] for row in M])
+
+    Af, X, Cf = integers(A), integers(B), integers(C)
+    out = []
+    for _ in range(count):
+        out.append(np.array((Cf * X).entries(), dtype=object).reshape(len(C), len(B[0])) != 0)
+        X = Af * X
+    return out
+
+
+@settings(max_examples=examples(80))
+@given(any_plants(), st.integers(0, 7), st.booleans())
+def test_both_exact_paths_equal_direct_fraction_powers(plant, count, identity_b):
+    """Random plants, one in four cancelling exactly; B = I and C = I (factors that are not
+    multiplied by) are drawn too."""
+    if identity_b:
+        plant = qg.Plant(plant.A, np.eye(plant.n, dtype=int), plant.C)
+    expected = np.array(definition.markov_patterns(plant, count), dtype=bool).reshape(
+        count, plant.p, plant.m)
+    for got in exact_paths(plant, count):
+        assert got.dtype == bool and np.array_equal(got, expected)
+
+
+@settings(max_examples=examples(30))
+@given(cancellation_plants(), st.sampled_from([10**6, -(3**40), 2**61 + 1]),
+       st.sampled_from([Fraction(1, 3**30), Fraction(10**25, 7), 1]))
+def test_huge_entries_and_cancellation_agree_with_fmpz(plant, big, scale):
+    """Entries far past 64 bits and denominators that scale them further: many primes, the
+    object-array residues, and primes reduced one by one (A's entries too large to share),
+    with an entry that cancels to zero at every g among entries of hundreds of digits."""
+    A = plant.A.copy()
+    A[0, 0] = A[1, 1] = Fraction(big)  # still the eigenvalue of e_0 - e_1
+    plant = qg.Plant(A * scale, plant.B, plant.C)
+    expected = fmpz_reference(plant.A, plant.B, plant.C, 12)
+    for got in exact_paths(plant, 12):
+        assert np.array_equal(got, np.array(expected))
+        assert not got[:, 0, 0].any()  # cancels at every g
+
+
+@pytest.mark.parametrize("group, one_thread", [(1, 1), (3, 5), (1 << 22, 1 << 18)])
+def test_modular_path_in_groups_of_primes_and_blocks_of_columns(monkeypatch, group,
+                                                                one_thread):
+    """A banded plant like the benchmarks' (B = C = I), then with general B and C, and with
+    A too large to share across primes; primes taken in groups and products in blocks."""
+    rng = np.random.default_rng(5)
+    n = 12
+    A = np.diag(rng.choice([-2, -1, 1, 2], n)) + np.diag(rng.choice([-1, 1], n - 1), 1) \
+        + np.diag(rng.choice([-1, 2], n - 1), -1)
+    B, C = rng.integers(-2, 3, (n, 4)), rng.integers(-2, 3, (3, n))
+    cases = [(A, np.eye(n, dtype=int), np.eye(n, dtype=int)), (A, B, C),
+             (A * 10**12, B, C * 10**12)]
+    monkeypatch.setattr(plant_module, "_GROUP", group)
+    monkeypatch.setattr(plant_module, "_ONE_THREAD", one_thread)
+    for a, b, c in cases:
+        plant = qg.Plant(a, b, c)
+        expected = fmpz_reference(a.tolist(), b.tolist(), c.tolist(), 30)
+        for got in exact_paths(plant, 30):
+            assert np.array_equal(got, np.array(expected))
+
+
+def test_the_dispatch_takes_residues_for_large_plants_and_both_give_the_fmpz_patterns():
+    """m = p = n = 20 over 39 patterns is above _MODULAR_WORK (the residues), n = 3 below."""
+    rng = np.random.default_rng(1)
+    for n, count in ((20, 39), (3, 6)):
+        A = rng.integers(-2, 3, (n, n)) * (rng.random((n, n)) < 3 / n)
+        plant = qg.Plant(A, np.eye(n, dtype=int))
+        modular = n * n * n * count >= plant_module._MODULAR_WORK
+        assert modular == (n == 20)
+        expected = fmpz_reference(A.tolist(), np.eye(n, dtype=int).tolist(),
+                                  np.eye(n, dtype=int).tolist(), count)
+        assert np.array_equal(np.array(plant.markov_patterns(count)), np.array(expected))
+
+
+@settings(max_examples=examples(60))
+@given(any_plants(), st.integers(1, 6))
+def test_entry_bound_bounds_every_markov_parameter(plant, count):
+    """The bound of the residues, with identity factors given or left out (None)."""
+    A, B, C = (plant_module._integer_matrix(M) for M in (plant.A, plant.B, plant.C))
+    bound = plant_module._entry_bound(A, B, C, count=count)
+    if plant_module._is_identity(C):
+        assert plant_module._entry_bound(A, B, None, count=count) == bound
+    X = B
+    for _ in range(count):
+        assert all(abs(int(x)) <= bound for x in (C.dot(X)).flat)
+        X = A.dot(X)
+
+
+@settings(max_examples=examples(200))
+@given(st.integers(2, 1 << 52), st.integers(-(1 << 53), 1 << 53),
+       st.sampled_from([None, -3, 0, 1, -1]), st.integers(-1, 1))
+def test_reduce_is_exact_mod_p_up_to_the_float_bound(P, y, k, d):
+    """Y mod P for |Y| + P <= 2**53, drawn anywhere or next to a multiple of P (k = -1:
+    the largest multiple in range)."""
+    if k is not None:
+        y = (k if k >= 0 else k + 1 - (1 << 53) // P if k == -1 else k) * P + d
+    assume(abs(y) + P <= 1 << 53)
+    assert float(y) == y  # every such integer is a float
+    assert plant_module._reduce(np.array([float(y)]), np.array([float(P)]))[0] == y % P
+
+
+def test_primes_are_the_largest_below_the_limit_until_their_product_exceeds():
+    primes = plant_module._primes(100, product_above=10**6)
+    assert primes == [97, 89, 83, 79]  # 97 * 89 * 83 = 716539 <= 10**6
+    assert plant_module._primes(100, product_above=0) == []
