@@ -6,10 +6,11 @@ Three arithmetics decide which entries of :math:`C A^g B` are zero
 
 ``"exact"`` (the default)
     :math:`C A^g B` in exact arithmetic: integer matrices after clearing denominators
-    (which does not change the zero pattern), computed modulo enough word-size primes
-    that their product exceeds twice a bound on the entries, so that an entry is zero
-    exactly when all its residues are.  An entry that vanishes by cancellation is zero.
-    Identity factors (:math:`B = I`, :math:`C = I`) are not multiplied by.
+    (which does not change the zero pattern), for all but small plants modulo enough
+    word-size primes that their product exceeds twice a bound on the entries, so that an
+    entry is zero exactly when all its residues are (small plants: python-flint integer
+    matrices).  An entry that vanishes by cancellation is zero.  Identity factors
+    (:math:`B = I`, :math:`C = I`) are not multiplied by.
 ``"structural"``
     :math:`\mathrm{Struct}(C)\,\mathrm{Struct}(A)^g\,\mathrm{Struct}(B)` in boolean
     arithmetic: walks of length :math:`g` in the graph of the plant.  It contains the
