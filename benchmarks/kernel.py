@@ -127,7 +127,7 @@ def run(m: int, *, repeat: int, sample: int, sweep: bool) -> None:
                 t_s, worst_s, other = best(lambda A=A, B=B, tile=tile: binary.or_product(
                     A, B, tile=tile), repeat=repeat)
                 assert np.array_equal(out.words, other.words), tile
-                print(line(f"{tile.rows}x{tile.words}", t_s, worst_s / t_s, words, t))
+                print(line(f"{tile.rows or 'all'}x{tile.words}", t_s, worst_s / t_s, words, t))
         if phi is None:
             phi = out
     # the kernel against BLAS on the last 64 rows and first 1024 columns of phi

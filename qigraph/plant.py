@@ -324,7 +324,8 @@ _EXACT_FLOATS = 1 << 52
 _ONE_THREAD = 1 << 18
 """OpenBLAS runs a product of r x n by n x c on one thread when r*n*c is at most 2**18
 (interface/gemm.c); its threads wait for each other when other processes hold the cores
-(40 times slower on a loaded 2-core machine), so products are cut into such blocks."""
+(an 80 x 80 by 80 x 800 product 40 times slower on a loaded 2-core machine), so products
+are cut into such blocks."""
 
 _GROUP = 1 << 22
 """At most this many residues of A^g B at once: the primes are taken in groups."""
