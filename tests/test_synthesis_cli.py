@@ -133,8 +133,8 @@ def test_negative_seed_exits_2_without_a_traceback(capsys):
         main(["solve", CHAIN, "--seed", "-1"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
-    assert err.splitlines()[-1] == ("qigraph solve: error: argument --seed: expected an "
-                                    "integer >= 0, found '-1'")
+    assert err == ("qigraph: error: qigraph solve: argument --seed: expected an integer >= 0, "
+                   "found '-1' (see qigraph solve --help)\n")
 
 
 def test_a_solver_that_cannot_take_the_program_says_why(capsys):
