@@ -31,6 +31,14 @@ it on its own:
     polynomial conditions under which it changes (:mod:`qigraph.symbolic`).
 ``auto``
     the corollary when the class has one, else ``product``.
+
+Each violated entry :math:`(k, j, a, b)` is listed once, with one witness
+:math:`(h, g, c, d)`: ``product`` and ``elementwise`` take the first :math:`(h, c)` in
+stacked order, then the first :math:`(h-g-1, d)`; ``theorem`` the first :math:`(h, g)` in
+its loop order, then the first :math:`d`, then the first :math:`c`.  These three find the
+witnesses of all the violated entries at once, with array operations, and look for none
+when nothing exceeds :math:`\mathbf S`.  :func:`decide` is the verdict alone, for callers
+that need no evidence.
 """
 
 from __future__ import annotations
@@ -47,8 +55,8 @@ from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
 from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
 
-__all__ = ["check", "check_patterns", "METHODS", "PATTERN_METHODS", "Inequality",
-           "theorem_inequalities"]
+__all__ = ["check", "decide", "check_patterns", "METHODS", "DECIDING_METHODS",
+           "PATTERN_METHODS", "Inequality", "theorem_inequalities"]
 
 MAX_VIOLATIONS = 1000
 """Default cap on the violations a report lists (all are counted)."""
@@ -147,6 +155,60 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         tolerance=float(rtol) if arithmetic == "numeric" else None)
 
 
+DECIDING_METHODS = ("theorem", "product", "elementwise", "graph", "corollary")
+"""The methods :func:`decide` runs: the exact ones that need only the Markov patterns."""
+
+
+def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto",
+           arithmetic: str = "exact", rtol: float = NUMERIC_RTOL) -> bool:
+    r"""Whether Sparse(S) is QI with respect to :math:`\mathbf{CB}`: the verdict alone.
+
+    For callers that decide many structures and need no evidence, such as sweeps over a
+    parameter: nothing is listed and no :class:`qigraph.Violation` is built, so a
+    structure that is not QI costs about what a QI one does.  The verdict is
+    :func:`check`'s, ``decide(plant, S, method=m) == check(plant, S, method=m).qi``; use
+    :func:`check` for the violations, the counts and the report of DESIGN.md (a report
+    that is not QI always lists at least one violation, which is why this is a separate
+    function rather than a ``max_violations=0`` of :func:`check`).
+
+    Parameters
+    ----------
+    plant : Plant
+    structure : InformationStructure
+    method : str
+        One of :data:`DECIDING_METHODS` or ``"auto"`` (as in :func:`check`).
+    arithmetic : {"exact", "structural", "numeric"}
+    rtol : float
+        Relative tolerance of the ``numeric`` arithmetic.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> problem = qg.load("examples/not-qi-forgetting.toml")
+    >>> decide(problem.plant, problem.structure)
+    False
+    >>> decide(qg.Plant([[0]], [[1]]), qg.sensing([[1]], horizon=3), method="theorem")
+    True
+    """
+    if method != "auto" and method not in DECIDING_METHODS:
+        raise InvalidInputError("method", expected="one of " + ", ".join(
+            ["auto", *DECIDING_METHODS]), found=repr(method))
+    if arithmetic not in ARITHMETICS:
+        raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
+                                found=repr(arithmetic))
+    require_compatible(plant, structure)
+    if method == "auto":
+        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
+    spec = METHODS[method]
+    deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
+                                   arithmetic=arithmetic, rtol=rtol)
+    return not spec.run(plant, structure, deltas, limit=0)[1]
+
+
 def _check_limit(max_violations) -> None:
     if max_violations is not None and (isinstance(max_violations, bool) or not isinstance(
             max_violations, int) or max_violations < 1):
@@ -233,22 +295,26 @@ def check_patterns(structure: InformationStructure, deltas, *, method: str = "th
 
 # -- the methods -------------------------------------------------------------------------
 # Each returns (conditions examined, violated entries, the violations of the first `limit`
-# violated entries (k, j, a, b) in order, one each).
+# violated entries (k, j, a, b) in order, one each); `limit=0` (decide) lists none, and
+# the vectorised methods then look for no witness at all.
 
 Found = dict[tuple[int, int, int, int], Violation]
 Outcome = tuple[int, int, list[Violation]]
 
 
 def _first(found: Found, limit: int | None) -> tuple[int, list[Violation]]:
-    return len(found), [found[key] for key in sorted(found)[:limit]]
+    return len(found), [] if limit == 0 else [found[key] for key in sorted(found)[:limit]]
 
 
 def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
              limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S, B = structure.stacked(), structure.blocks()
-    count, found = 0, {}
+    count, violated, parts = 0, 0, []
     for k in range(1, N):
+        # done[a, j p + b]: entry (k, j, a, b) has its witness, from the first (h, g) in
+        # loop order whose block product exceeds S_{k,j} there.
+        done = np.zeros((m, k * p), dtype=bool)
         for h in range(1, k + 1):
             S_kh = B[k, h]
             for g in range(h):
@@ -257,47 +323,163 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
                 T = binary.product(S_kh, deltas[g])
                 if not T.any():
                     continue
-                left = binary.product(T, S[l * m:(l + 1) * m, :(l + 1) * p])
-                for a, col in np.argwhere(binary.excess(left, S[k * m:(k + 1) * m, :(l + 1) * p])):
-                    j, b = divmod(int(col), p)
-                    key = (k, j, int(a), b)
-                    if key in found:
-                        continue
-                    d = int(np.flatnonzero(T[a] & B[l, j][:, b])[0])
-                    c = int(np.flatnonzero(S_kh[a] & deltas[g][:, d])[0])
-                    found[key] = Violation(k=k, h=h, g=g, j=j, a=int(a), c=c, d=d, b=b)
-    return count, *_first(found, limit)
+                S_l = S[l * m:(l + 1) * m, :(l + 1) * p]
+                new = binary.excess(binary.product(T, S_l), S[k * m:(k + 1) * m, :(l + 1) * p])
+                new &= ~done[:, :(l + 1) * p]
+                if not new.any():
+                    continue
+                done[:, :(l + 1) * p] |= new
+                if limit == 0:
+                    continue
+                # the witnesses of all the new entries at once: the first d with
+                # T[a, d] S_{l,j}[d, b], then the first c with S_{k,h}[a, c] Delta_g[c, d].
+                a, col = np.nonzero(new)
+                d = np.argmax(T[a] & S_l[:, col].T, axis=1)
+                c = np.argmax(S_kh[a] & deltas[g][:, d].T, axis=1)
+                j, b = np.divmod(col, p)
+                parts.append(_table(np.full_like(a, k), np.full_like(a, h), np.full_like(a, g),
+                                    j, a, c, d, b))
+        violated += int(np.count_nonzero(done))
+    return count, violated, _violations(_in_order(parts, limit))
 
 
 def _product(plant: Plant, structure: InformationStructure, deltas, *,
              limit: int | None) -> Outcome:
+    N = structure.horizon
+    violated, table = _product_table(structure, deltas, limit=limit)
+    return N * (N - 1) // 2, violated, _violations(table)
+
+
+def _product_table(structure: InformationStructure, deltas, *, limit: int | None
+                   ) -> tuple[int, np.ndarray]:
+    r"""The ``product`` method: how many entries are violated, and the violations of the
+    first ``limit`` of them in order (all for None, none for 0) as an integer array, one
+    row ``k, h, g, j, a, c, d, b`` per entry.
+
+    The witness of entry :math:`(k, j, a, b)` is the first :math:`(h, c)` in stacked order
+    with :math:`\mathbf S(ka, hc)\,\varphi(hc, jb) = 1`, then the first :math:`(l, d)` with
+    :math:`\boldsymbol\Delta(hc, ld)\,\mathbf S(ld, jb) = 1`: for all entries at once, the
+    lowest common bit of two packed rows."""
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     if N < 2:
-        return 0, 0, []
+        return 0, _NO_ENTRIES
     S = structure.stacked()
     # Only the causal parts take part, packed: phi = bold Delta bold S, block rows
     # h = 1..N-1 over inner blocks l = 0..N-2; Phi = bold S phi, block rows k = 1..N-1
     # over inner blocks h = 1..N-1; then Phi <= S on those rows.
     Delta = _packed_delta(deltas, N=N, m=m, p=p)
-    phi = binary.or_product(Delta, binary.Packed.of(S[:(N - 1) * m, :N * p]))
-    Phi = binary.or_product(binary.Packed.of(S[m:N * m, p:N * p]), phi)
-    excess = Phi.excess(binary.Packed.of(S[m:N * m, :N * p]))
-    violations: list[Violation] = []
-    for k in range(1, N):  # entries (k, j, a, b) in order, until `limit` are listed
-        if limit is not None and len(violations) >= limit:
-            break
-        block = excess.row_range((k - 1) * m, k * m).unpack().reshape(m, N, p)
-        for j, a, b in zip(*(x.tolist() for x in np.nonzero(block.transpose(1, 0, 2))),
-                           strict=True):
-            if limit is not None and len(violations) >= limit:
-                break
-            col = j * p + b
-            i = np.flatnonzero(S[k * m + a, p:N * p] & phi.column(col))[0]
-            h, c = divmod(p + int(i), p)
-            moved = np.flatnonzero(Delta.row((h - 1) * p + c) & S[:(N - 1) * m, col])[0]
-            l, d = divmod(int(moved), m)  # noqa: E741
-            violations.append(Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
-    return N * (N - 1) // 2, excess.count(), violations
+    inner = binary.Packed.of(S[:(N - 1) * m, :N * p])
+    phi = binary.or_product(Delta, inner)
+    left = binary.Packed.of(S[m:N * m, p:N * p])
+    excess = binary.or_product(left, phi).excess(binary.Packed.of(S[m:N * m, :N * p]))
+    violated = excess.count()
+    if not violated or limit == 0:
+        return violated, _NO_ENTRIES
+    k, j, a, b = _entries(excess, N=N, m=m, p=p, limit=limit)
+    cols, at = _distinct(j * p + b, N * p)
+    # S(ka, hc) phi(hc, jb) = 1 needs j < h <= k; Delta(hc, ld) S(ld, jb) = 1, j <= l < h.
+    i = _first_common(left.words, (k - 1) * m + a, _columns(phi, cols), at, j * p // 64)
+    h, c = np.divmod(i, p)
+    h += 1
+    moved = _first_common(Delta.words, (h - 1) * p + c, _columns(inner, cols), at,
+                          j * m // 64)
+    l, d = np.divmod(moved, m)  # noqa: E741
+    return violated, _table(k, h, h - l - 1, j, a, c, d, b)
+
+
+def _table(*columns: np.ndarray) -> np.ndarray:
+    """One row ``k, h, g, j, a, c, d, b`` per entry, int32."""
+    out = np.empty((columns[0].size, 8), dtype=np.int32)
+    for t, column in enumerate(columns):
+        out[:, t] = column
+    return out
+
+
+_NO_ENTRIES = np.zeros((0, 8), dtype=np.int32)
+
+_CHUNK_BYTES = 1 << 24
+"""The work arrays of the vectorised listings are cut into pieces of about this size."""
+
+
+def _entries(excess: binary.Packed, *, N: int, m: int, p: int, limit: int | None
+             ) -> tuple[np.ndarray, ...]:
+    """The first ``limit`` ones of ``excess`` (block rows k = 1..N-1, block columns
+    j = 0..N-1) in the order (k, j, a, b), as four index arrays; only the block rows
+    needed are unpacked."""
+    per_k = np.bitwise_count(excess.words).reshape(N - 1, -1).sum(axis=1)
+    blocks = N - 1 if limit is None else min(
+        N - 1, int(np.searchsorted(np.cumsum(per_k), limit)) + 1)
+    step = max(1, _CHUNK_BYTES // (m * N * p))
+    parts = []
+    for q in range(0, blocks, step):
+        stop = min(blocks, q + step)
+        bits = excess.row_range(q * m, stop * m).unpack().reshape(stop - q, m, N, p)
+        at = np.flatnonzero(np.ascontiguousarray(bits.transpose(0, 2, 1, 3)))
+        dk, j, a, b = np.unravel_index(at, (stop - q, N, m, p))
+        parts.append((dk + (q + 1), j, a, b))
+    return tuple(np.concatenate(x)[:limit] for x in zip(*parts, strict=True))
+
+
+def _distinct(values: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(values, return_inverse=True)`` for integers in ``[0, bound)``, without
+    sorting."""
+    present = np.zeros(bound, dtype=bool)
+    present[values] = True
+    return np.flatnonzero(present), (np.cumsum(present) - 1)[values]
+
+
+def _columns(P: binary.Packed, cols: np.ndarray) -> np.ndarray:
+    """Columns ``cols`` (sorted, distinct) of a packed matrix, each packed as a row,
+    unpacking a few words of every row at a time."""
+    if P.rows * cols.size <= _CHUNK_BYTES // 8:  # few: one bit of every row per column
+        bits = P.words[:, cols // 64] >> (cols % 64).astype(np.uint64)
+        return binary.pack((bits & np.uint64(1)).astype(bool).T)
+    out = np.zeros((cols.size, -(-P.rows // 64)), dtype=np.uint64)
+    words = cols // 64
+    width = P.words.shape[1]
+    step = max(1, _CHUNK_BYTES // (64 * max(P.rows, 1)))
+    for start in range(0, width, step):
+        stop = min(width, start + step)
+        lo, hi = np.searchsorted(words, [start, stop])
+        if lo < hi:
+            bits = binary.unpack(P.words[:, start:stop], 64 * (stop - start))
+            out[lo:hi] = binary.pack(bits[:, cols[lo:hi] - 64 * start].T)
+    return out
+
+
+def _first_common(X: np.ndarray, rows: np.ndarray, Y: np.ndarray, at: np.ndarray,
+                  start: np.ndarray) -> np.ndarray:
+    """For each t, the lowest bit set both in packed row ``X[rows[t]]`` and in
+    ``Y[at[t]]``, where there is one at or after word ``start[t]``: the words are walked
+    one at a time, for all the entries still without a common bit at once."""
+    out = np.empty(rows.size, dtype=np.int64)
+    pending = np.arange(rows.size)
+    word = start.astype(np.int64)
+    x = rows.astype(np.int64) * X.shape[1] + word  # flat indices of the current words
+    y = at.astype(np.int64) * Y.shape[1] + word
+    X, Y = X.ravel(), Y.ravel()
+    while pending.size:
+        both = X[x] & Y[y]
+        hit = both != 0
+        found = both[hit]
+        low = found & (~found + np.uint64(1))  # the lowest set bit alone
+        out[pending[hit]] = 64 * word[hit] + np.bitwise_count(low - np.uint64(1))
+        miss = ~hit
+        pending, x, y, word = pending[miss], x[miss] + 1, y[miss] + 1, word[miss] + 1
+    return out
+
+
+def _in_order(parts: list[np.ndarray], limit: int | None) -> np.ndarray:
+    """The rows ``k, h, g, j, a, c, d, b`` of ``parts`` (one per entry) sorted by entry
+    (k, j, a, b), the first ``limit`` of them."""
+    if not parts or limit == 0:
+        return _NO_ENTRIES
+    table = np.concatenate(parts)
+    return table[np.lexsort(table[:, [7, 4, 3, 0]].T)][:limit]
+
+
+def _violations(table: np.ndarray) -> list[Violation]:
+    return [Violation(*row) for row in table.tolist()]
 
 
 def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
@@ -318,25 +500,33 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
                  limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
+    ST = np.ascontiguousarray(S.T)
     Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)  # bold Delta, blocks (h, l)
     for h in range(1, N + 1):
         for l in range(h):  # noqa: E741
             Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
-    count, found = 0, {}
+    count, parts = 0, []
+    done = np.zeros(S.shape, dtype=bool)  # entries with a witness: the first (i, jj)
     for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
-        rows = np.flatnonzero(S[:, i])
-        cols = np.flatnonzero(S[jj, :])
+        rows = np.flatnonzero(ST[i])
+        cols = np.flatnonzero(S[jj])
         count += rows.size * cols.size
-        missing = ~S[np.ix_(rows, cols)]
-        if not missing.any():
+        grid = np.ix_(rows, cols)
+        new = ~(S[grid] | done[grid])
+        if not new.any():
             continue
-        h, c = divmod(int(i), p)
-        l, d = divmod(int(jj), m)  # noqa: E741
-        for r, s in np.argwhere(missing):
-            (k, a), (j, b) = divmod(int(rows[r]), m), divmod(int(cols[s]), p)
-            found.setdefault((k, j, a, b),
-                             Violation(k=k, h=h, g=h - l - 1, j=j, a=a, c=c, d=d, b=b))
-    return count, *_first(found, limit)
+        r, s = np.nonzero(new)
+        r, s = rows[r], cols[s]
+        done[r, s] = True
+        parts.append(np.stack([r, s, np.full_like(r, i), np.full_like(r, jj)], axis=1))
+    violated = int(np.count_nonzero(done))
+    if not parts or limit == 0:
+        return count, violated, []
+    r, s, i, jj = np.concatenate(parts).T
+    (k, a), (j, b), (h, c), (l, d) = (  # noqa: E741
+        np.divmod(r, m), np.divmod(s, p), np.divmod(i, p), np.divmod(jj, m))
+    return count, violated, _violations(_in_order([_table(k, h, h - l - 1, j, a, c, d, b)],
+                                                  limit))
 
 
 def _graph(plant: Plant, structure: InformationStructure, deltas, *,

@@ -267,3 +267,80 @@ def test_product_on_known_cases(backend, monkeypatch):
         report = qg.check(plant, structure, method="product", max_violations=None)
         assert {v.entry for v in report.violations} == definition.violated_entries(
             plant, structure), name
+
+
+# -- which witness each method lists, and the verdict alone ------------------------------
+
+def witnesses_by_the_rule(plant, structure, method):
+    """The violation each method lists for each violated entry, by brute force over the
+    blocks read with ``structure.block`` and the patterns of :mod:`tests.definition`:
+    ``product`` and ``elementwise`` take the first (h, c), then the first (l, d), in
+    stacked order; ``theorem`` the first (h, g) in its loop order (h, then g), then the
+    first d, then the first c."""
+    N = structure.horizon
+    deltas = definition.markov_patterns(plant, N)
+    B = structure.block
+    out = []
+    for k, j, a, b in sorted(definition.violated_entries(plant, structure)):
+        chains = [(h, g, c, d) for h in range(j + 1, k + 1) for g in range(h - j)
+                  for c in range(structure.outputs) for d in range(structure.inputs)
+                  if B(k, h)[a, c] and deltas[g][c, d] and B(h - g - 1, j)[d, b]]
+        if method == "theorem":
+            h, g, c, d = min(chains, key=lambda x: (x[0], x[1], x[3], x[2]))
+        else:
+            h, g, c, d = min(chains, key=lambda x: (x[0], x[2], x[0] - x[1] - 1, x[3]))
+        out.append(qg.Violation(k=k, h=h, g=g, j=j, a=a, c=c, d=d, b=b))
+    return out
+
+
+@settings(max_examples=examples(60))
+@given(case=cases(modes=("near", "random")))
+def test_each_method_lists_the_witness_of_its_rule(case):
+    """Every violated entry at once, and the first few: the listed violations are those
+    of the documented rule (the vectorised listings find the same witnesses as the
+    per-entry loops they replaced); ``decide`` gives the same verdict."""
+    plant, structure = case.plant, case.structure
+    for method in ("theorem", "product", "elementwise"):
+        expected = witnesses_by_the_rule(plant, structure, method)
+        report = qg.check(plant, structure, method=method, max_violations=None)
+        assert list(report.violations) == expected, method
+        assert report.violated_entries == len(expected)
+        capped = qg.check(plant, structure, method=method, max_violations=3)
+        assert list(capped.violations) == expected[:3], method
+        assert capped.violated_entries == len(expected)
+        assert qg.qi.decide(plant, structure, method=method) == (not expected)
+    for method in ("auto", "graph") + (("corollary",) if structure.kind in REDUCED_TESTS
+                                       else ()):
+        assert qg.qi.decide(plant, structure, method=method) == qg.check(
+            plant, structure, method=method).qi
+
+
+def test_the_listing_in_small_pieces(monkeypatch):
+    """The vectorised listing cuts its work arrays into pieces (``_CHUNK_BYTES``): with
+    pieces of a few bytes the violations are the same, on several words per row."""
+    from qigraph import qi
+
+    rng = np.random.default_rng(3)
+    n = 9  # 81 stacked columns: two words per packed row
+    plant = qg.Plant(np.eye(n, k=-1, dtype=int) + np.eye(n, dtype=int), np.eye(n, dtype=int))
+    blocks = {(k, j): rng.random((n, n)) < 0.1 for k in range(9) for j in range(k + 1)}
+    st = qg.InformationStructure.from_blocks(blocks, horizon=9, inputs=n, outputs=n)
+    whole = qg.check(plant, st, method="product", max_violations=None)
+    assert whole.violated_entries > 100
+    assert list(whole.violations) == witnesses_by_the_rule(plant, st, "product")
+    monkeypatch.setattr(qi, "_CHUNK_BYTES", 8)
+    assert qg.check(plant, st, method="product", max_violations=None) == whole
+    assert qg.check(plant, st, method="product", max_violations=150).violations == (
+        whole.violations[:150])
+
+
+def test_decide_validates_its_arguments():
+    plant = qg.Plant([[0]], [[1]])
+    st = qg.sensing([[1]], horizon=2)
+    with pytest.raises(qg.InvalidInputError, match="method: expected one of auto, theorem"):
+        qg.qi.decide(plant, st, method="sampling")
+    with pytest.raises(qg.InvalidInputError, match="arithmetic: expected one of exact"):
+        qg.qi.decide(plant, st, arithmetic="float")
+    with pytest.raises(qg.InvalidInputError, match=r"expected blocks of shape \(m, p\)"):
+        qg.qi.decide(plant, qg.sensing([[1, 1]], horizon=2))
+    assert qg.qi.decide(plant, st) and qg.qi.decide(plant, st, arithmetic="structural")
