@@ -23,16 +23,17 @@ would restore convexity.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from .nearest import closure
+from .nearest import _patterns, close_stacked
 from .plant import NUMERIC_RTOL, Plant
-from .qi import check
+from .qi import _product_table
 from .report import Violation, plural
 from .structure import InformationStructure
 
-__all__ = ["Chain", "Explanation", "explain"]
+__all__ = ["Chain", "Explanation", "explain", "WITNESS", "ENTRY"]
 
 Node = tuple[str, int, int]
 """A node of the time-expanded graph: ``("y", b, t)`` or ``("u", a, t)``."""
@@ -87,19 +88,32 @@ class Chain:
                 "missing_edge": [list(node) for node in self.missing]}
 
 
-@dataclass(frozen=True)
+WITNESS = np.dtype([(name, np.int32) for name in "khgjacdb"])
+"""One violation per record, the fields of :class:`qigraph.Violation`."""
+
+ENTRY = np.dtype([(name, np.int32) for name in "kjab"])
+"""One entry :math:`S_{k,j}(a, b)` per record."""
+
+
+@dataclass(frozen=True, eq=False)
 class Explanation:
-    """The result of :func:`explain`.
+    r"""The result of :func:`explain`.
+
+    The violations are kept as one structured array and turned into :class:`Chain`
+    objects only when asked for (``chains``, ``blocks()``, ``to_dict()``; ``text()`` builds
+    only the chains it prints): a structure with a million violated entries is explained
+    in seconds, and its summary printed without building them all.
 
     Attributes
     ----------
     qi : bool
     method, arithmetic : str
         Of the check that found the violations.
-    chains : tuple of Chain
-        One per violated entry :math:`(k, j, a, b)`, sorted by entry (all of them).
-    added : tuple of (k, j, a, b)
-        The entries the QI closure adds to :math:`\\mathbf S`, sorted.
+    witnesses : numpy.ndarray of :data:`WITNESS`
+        One record ``(k, h, g, j, a, c, d, b)`` per violated entry :math:`(k, j, a, b)`,
+        sorted by entry (all of them), with the ``product`` method's witness.
+    additions : numpy.ndarray of :data:`ENTRY`
+        The entries ``(k, j, a, b)`` the QI closure adds to :math:`\mathbf S`, sorted.
     tolerance : float or None
         The relative tolerance of the ``numeric`` arithmetic, else None.
     """
@@ -107,29 +121,53 @@ class Explanation:
     qi: bool
     method: str
     arithmetic: str
-    chains: tuple[Chain, ...]
-    added: tuple[tuple[int, int, int, int], ...]
+    witnesses: np.ndarray
+    additions: np.ndarray
     tolerance: float | None = None
+
+    @cached_property
+    def chains(self) -> tuple[Chain, ...]:
+        """One :class:`Chain` per violated entry, sorted by entry (built on first use)."""
+        return tuple(Chain.of(Violation(*row)) for row in self.witnesses.tolist())
+
+    @cached_property
+    def added(self) -> tuple[tuple[int, int, int, int], ...]:
+        """The entries ``(k, j, a, b)`` the QI closure adds, sorted, as tuples."""
+        return tuple(self.additions.tolist())
+
+    def _groups(self) -> list[tuple[int, int, int, int]]:
+        """``(k, j, start, stop)``: the witnesses of block :math:`(k, j)` are rows
+        ``start:stop``, in order."""
+        w = self.witnesses
+        if not w.size:
+            return []
+        change = np.flatnonzero((np.diff(w["k"]) != 0) | (np.diff(w["j"]) != 0)) + 1
+        starts = np.concatenate([[0], change]).tolist()
+        stops = starts[1:] + [w.size]
+        return [(int(w["k"][a]), int(w["j"][a]), a, b)
+                for a, b in zip(starts, stops, strict=True)]
+
+    def _chains(self, start: int, stop: int) -> list[Chain]:
+        return [Chain.of(Violation(*row)) for row in self.witnesses[start:stop].tolist()]
 
     def blocks(self) -> dict[tuple[int, int], list[Chain]]:
         """The chains grouped by the block :math:`(k, j)` of their missing entry, in order."""
-        out: dict[tuple[int, int], list[Chain]] = {}
-        for chain in self.chains:
-            v = chain.violation
-            out.setdefault((v.k, v.j), []).append(chain)
-        return out
+        if "chains" in self.__dict__:
+            return {(k, j): list(self.chains[a:b]) for k, j, a, b in self._groups()}
+        return {(k, j): self._chains(a, b) for k, j, a, b in self._groups()}
 
     def to_dict(self) -> dict:
         """JSON: verdict, violations grouped by block with counts, the closure's entries."""
         tolerance = {} if self.tolerance is None else {"tolerance": self.tolerance}
         return {
             "qi": self.qi, "method": self.method, "arithmetic": self.arithmetic, **tolerance,
-            "violated_entries": len(self.chains),
+            "violated_entries": int(self.witnesses.size),
             "blocks": [{"k": k, "j": j, "missing": len(chains),
                         "entries": [{"a": c.violation.a, "b": c.violation.b, **c.to_dict()}
                                     for c in chains]}
                        for (k, j), chains in self.blocks().items()],
-            "closure_adds": [{"k": k, "j": j, "a": a, "b": b} for k, j, a, b in self.added],
+            "closure_adds": [{"k": k, "j": j, "a": a, "b": b}
+                             for k, j, a, b in self.additions.tolist()],
         }
 
     def text(self, *, per_block: int = 3, added: int = 20) -> str:
@@ -141,35 +179,40 @@ class Explanation:
             return (f"QI ({how}, method {self.method}): every "
                     "information-plant-information path has its direct information edge; "
                     "nothing to explain")
-        groups = self.blocks()
+        groups = self._groups()
         generic = (" (for generic plants with this graph; exact arithmetic may still find QI)"
                    if self.arithmetic == "structural" else "")
         lines = [f"NOT QI ({how}, method {self.method}): "
-                 f"{plural(len(self.chains), 'violated entry', 'violated entries')} of S "
+                 f"{plural(self.witnesses.size, 'violated entry', 'violated entries')} of S "
                  f"in {plural(len(groups), 'block', 'blocks')}{generic}"]
-        for (k, j), chains in groups.items():
-            lines.append(f"  S_{{{k},{j}}}: {plural(len(chains), 'missing entry', 'missing entries')}")
-            for chain in chains[:per_block]:
+        for k, j, start, stop in groups:
+            missing = stop - start
+            lines.append(f"  S_{{{k},{j}}}: {plural(missing, 'missing entry', 'missing entries')}")
+            for chain in self._chains(start, min(stop, start + per_block)):
                 v = chain.violation
                 lines.append(f"    S_{{{k},{j}}}[{v.a}, {v.b}] = 0 but "
                              f"(S_{{{k},{v.h}}} Delta_{v.g} S_{{{v.l},{j}}})[{v.a}, {v.b}] = 1:")
                 lines.append(f"      {v.describe()}")
                 lines.append(f"      path: {chain.path_text()}")
-            if len(chains) > per_block:
-                lines.append(f"    ... and {len(chains) - per_block} more in this block")
+            if missing > per_block:
+                lines.append(f"    ... and {missing - per_block} more in this block")
         lines.append("  Information that would restore convexity (the QI closure adds "
-                     f"{plural(len(self.added), 'entry', 'entries')}):")
-        for k, j, a, b in self.added[:added]:
+                     f"{plural(self.additions.size, 'entry', 'entries')}):")
+        for k, j, a, b in self.additions[:added].tolist():
             lines.append(f"    S_{{{k},{j}}}[{a}, {b}]: input {a} at time {k} would know "
                          f"output {b} at time {j}")
-        if len(self.added) > added:
-            lines.append(f"    ... and {len(self.added) - added} more")
+        if self.additions.size > added:
+            lines.append(f"    ... and {self.additions.size - added} more")
         return "\n".join(lines)
 
 
 def explain(plant: Plant, structure: InformationStructure, *, arithmetic: str = "exact",
             rtol: float | None = None) -> Explanation:
     r"""Explain the QI verdict: every violated entry's chain and the closure's additions.
+
+    The violations are the ``product`` method's (:func:`qigraph.check` with
+    ``method="product"`` lists the same ones, with the same witnesses), found for all
+    entries at once; the additions are :func:`qigraph.nearest.close_stacked`'s.
 
     Parameters
     ----------
@@ -190,20 +233,31 @@ def explain(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     >>> why = explain(problem.plant, problem.structure)
     >>> why.qi, why.added
     (False, ((2, 0, 0, 2),))
+    >>> why.witnesses
+    array([(2, 2, 0, 0, 0, 1, 0, 2)],
+          dtype=[('k', '<i4'), ('h', '<i4'), ('g', '<i4'), ('j', '<i4'), ('a', '<i4'), ('c', '<i4'), ('d', '<i4'), ('b', '<i4')])
     >>> print(why.chains[0].violation.describe())
     input 0 at time 2 knows output 1 at time 2; that output is moved by input 0 at time 1 (Delta_0[1, 0] = 1); input 0 at time 1 knew output 2 at time 0; but input 0 at time 2 does not know output 2 at time 0.
     """
     rtol = NUMERIC_RTOL if rtol is None else rtol
-    # "product" lists every violated entry (a class's reduced test need not).
-    report = check(plant, structure, method="product", arithmetic=arithmetic, rtol=rtol,
-                   max_violations=None)
-    chains = tuple(Chain.of(v) for v in report.violations)
-    added: tuple[tuple[int, int, int, int], ...] = ()
-    if not report.qi:
-        closed = closure(plant, structure, arithmetic=arithmetic, rtol=rtol)
-        m, p = structure.inputs, structure.outputs
-        added = tuple((int(r) // m, int(s) // p, int(r) % m, int(s) % p) for r, s in
-                      np.argwhere(closed.stacked() & ~structure.stacked()))
-        added = tuple(sorted(added))
-    return Explanation(qi=report.qi, method=report.method, arithmetic=report.arithmetic,
-                       chains=chains, added=added, tolerance=report.tolerance)
+    deltas = _patterns(plant, structure, arithmetic=arithmetic, rtol=rtol)
+    violated, table = _product_table(structure, deltas, limit=None)
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    additions = np.zeros(0, dtype=ENTRY)
+    if violated:
+        S = structure.stacked()
+        new = close_stacked(S, deltas, horizon=N, inputs=m, outputs=p) & ~S
+        # (k, j, a, b) in order: the stacked (k m + a, j p + b) with the axes (a, j) swapped
+        k, j, a, b = np.nonzero(new.reshape(N + 1, m, N + 1, p).transpose(0, 2, 1, 3))
+        additions = _records(ENTRY, k, j, a, b)
+    return Explanation(qi=not violated, method="product", arithmetic=arithmetic,
+                       witnesses=np.ascontiguousarray(table, dtype=np.int32).view(WITNESS)[:, 0],
+                       additions=additions,
+                       tolerance=float(rtol) if arithmetic == "numeric" else None)
+
+
+def _records(dtype: np.dtype, *columns: np.ndarray) -> np.ndarray:
+    out = np.empty(columns[0].size, dtype=dtype)
+    for name, column in zip(dtype.names, columns, strict=True):
+        out[name] = column
+    return out

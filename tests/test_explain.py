@@ -29,7 +29,12 @@ def test_chains_are_paths_without_the_direct_edge(case):
     why = explain(plant, structure)
     expected = definition.violated_entries(plant, structure)
     assert why.qi == (not expected)
+    fresh = explain(plant, structure).blocks()  # built block by block, not from .chains
     assert [c.violation.entry for c in why.chains] == sorted(expected)
+    assert [c.violation for c in why.chains] == list(qg.check(
+        plant, structure, method="product", max_violations=None).violations)
+    assert why.blocks() == fresh
+    assert why.witnesses.size == len(expected) and why.witnesses.dtype.names == tuple("khgjacdb")
     deltas = definition.markov_patterns(plant, max(structure.horizon - 1, 0))
     G = time_expanded_graph(structure, deltas)
     for chain in why.chains:
