@@ -50,10 +50,15 @@ def close_stacked(S: np.ndarray, deltas, *, horizon: int, inputs: int, outputs: 
     :math:`\sum_{h \le k} S_{k,h}\,\varphi_h` with
     :math:`\varphi_h = \sum_{l < h}\Delta_{h-l-1} S_{l,\cdot}`, which involves only block
     rows :math:`l < h \le k`.  So the rows can be closed in time order: row :math:`k` is
-    iterated to its fixpoint :math:`S_{k,\cdot} \leftarrow S_{k,\cdot} + S_{k,\cdot}\varphi`
-    while the rows before it, and hence :math:`\varphi_1..\varphi_k`, are final.  Each
-    added entry is forced (the iteration is monotone), so the result is the least
-    fixpoint.
+    taken to its fixpoint :math:`S_{k,\cdot} \leftarrow S_{k,\cdot} + S_{k,\cdot}\varphi`
+    while the rows before it, and hence :math:`\varphi_1..\varphi_k`, are final.  One step
+    reaches it: the rows before :math:`k` being closed,
+    :math:`\varphi\varphi = \boldsymbol\Delta(\mathbf S\boldsymbol\Delta\mathbf S) \le
+    \boldsymbol\Delta\mathbf S = \varphi` on them, so
+    :math:`(S_{k,\cdot} + S_{k,\cdot}\varphi)\varphi \le S_{k,\cdot}\varphi`.  Each added
+    entry is forced, so the result is the least fixpoint.  The closed rows and
+    :math:`\varphi` are kept packed (:class:`qigraph.binary.Packed`) and appended to, one
+    block row at a time.
 
     Parameters
     ----------
@@ -81,22 +86,35 @@ def close_stacked(S: np.ndarray, deltas, *, horizon: int, inputs: int, outputs: 
            [0, 0, 0]])
     """
     N, m, p = horizon, inputs, outputs
-    S = np.array(S, dtype=bool)
+    S = np.asarray(S, dtype=bool)
     if N < 2:
-        return S
+        return np.array(S)
     toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
-    phi = np.zeros((N * p, N * p), dtype=bool)
+    # Kept packed, and appended to as the rows are closed: the rows of S and those of phi
+    # (block row 0 of phi is zero).  Row l of S has its ones in columns < (l // m + 1) p,
+    # so the first k m rows and ceil(k p / 64) words are S_{<k, <k} (the kernel takes
+    # them as one contiguous copy, about a 32nd of the kernel's own work on them).
+    rows = np.zeros((N * m, -(-N * p // 64)), dtype=np.uint64)
+    rows[:m] = binary.pack(S[:m, :N * p])
+    phi = np.zeros_like(rows, shape=(N * p, rows.shape[1]))
     for k in range(1, N):
         # phi block row k = sum_g Delta_g S_{k-g-1, .}: rows < k, already closed.
-        phi[k * p:(k + 1) * p, :k * p] = binary.product(toeplitz[:, -m * k:], S[:m * k, :k * p])
-        row = S[k * m:(k + 1) * m, :(k + 1) * p]
-        while True:
-            grown = row | binary.product(row[:, p:], phi[p:(k + 1) * p, :(k + 1) * p])
-            if np.array_equal(grown, row):
-                break
-            row = grown
-        S[k * m:(k + 1) * m, :(k + 1) * p] = row
-    return S
+        used = -(-k * p // 64)
+        phi[k * p:(k + 1) * p, :used] = binary.or_product(
+            binary.Packed.of(toeplitz[:, -m * k:]),
+            binary.Packed(np.ascontiguousarray(rows[:m * k, :used]), k * p)).words
+        # row <- row + row phi: one step reaches the fixpoint, since phi phi <= phi.
+        used = -(-(k + 1) * p // 64)
+        reach = binary.Packed(np.ascontiguousarray(phi[:(k + 1) * p, :used]), (k + 1) * p)
+        row = binary.pack(S[k * m:(k + 1) * m, :(k + 1) * p])
+        rows[k * m:(k + 1) * m, :used] = row | binary.or_product(
+            binary.Packed(row, (k + 1) * p), reach).words
+    out = np.array(S)  # the closure only adds entries
+    step = max(1, (1 << 24) // (N * p))
+    for start in range(0, N * m, step):
+        stop = min(N * m, start + step)
+        out[start:stop, :N * p] |= binary.unpack(rows[start:stop], N * p)
+    return out
 
 
 def closure(plant: Plant, structure: InformationStructure, *, arithmetic: str = "exact",
@@ -161,8 +179,9 @@ def maximal_subset(plant: Plant, structure: InformationStructure, *, arithmetic:
     :math:`e` of :math:`\mathbf S` not in it, :math:`\underline{\mathbf S} + e` is not QI.
     A QI sub-structure with more entries may exist (:func:`maximum_subset` finds one with
     the most, for small structures).  The tallies are kept up to date through the
-    removals rather than recomputed (a few passes over :math:`\mathbf S` per removal):
-    about a second for a few thousand entries.
+    removals, each update touching only the entries whose tally changes, and the most
+    tallied entry is found from a cache of each row's maximum (``docs/performance.rst``
+    gives the figures).
 
     Parameters
     ----------
@@ -187,18 +206,15 @@ def maximal_subset(plant: Plant, structure: InformationStructure, *, arithmetic:
     """
     deltas = _patterns(plant, structure, arithmetic=arithmetic, rtol=rtol)
     N, m, p = structure.horizon, structure.inputs, structure.outputs
-    qi = _QITest(deltas, horizon=N, inputs=m, outputs=p)
     S = np.array(structure.stacked())
-    removed = _Tally(S, qi).remove_greedily()
-    removed.sort()
+    tally = _Tally(S, _QITest(deltas, horizon=N, inputs=m, outputs=p))
+    removed = sorted(tally.remove_greedily())
     grown = True
     while grown:
         grown = False
         for entry in removed:
-            if S[entry]:
-                continue
-            if qi.addable(S, entry):
-                S[entry] = True
+            if not S[entry] and tally.addable(entry):
+                tally.add(entry)
                 grown = True
     return _as_blocks(S, structure)
 
@@ -296,26 +312,6 @@ class _QITest:
         causal, phi = self._excess(S)
         return binary.leq(binary.product(causal, phi), causal)
 
-    def addable(self, S: np.ndarray, entry: tuple[int, int]) -> bool:
-        r"""Whether :math:`\mathbf S + E_{r,s}` is QI, for a QI :math:`\mathbf S`.
-
-        A violating chain of :math:`\mathbf S' = \mathbf S + E_{r,s}` that did not use
-        :math:`(r, s)` would be one of :math:`\mathbf S`, so it uses it as its first
-        link, and then :math:`(\boldsymbol\Delta\mathbf S')(s, \cdot) \le
-        \mathbf S'(r, \cdot)` must fail, or as its last, and then
-        :math:`(\mathbf S'\boldsymbol\Delta)(\cdot, r) \le \mathbf S'(\cdot, s)` must
-        fail."""
-        r, s = entry
-        N, m, p = self.N, self.m, self.p
-        T = S[:N * m, :N * p]
-        row, col = T[r].copy(), T[:, s].copy()  # of S + E_{r,s}
-        row[s] = col[r] = True
-        # The rows l with Delta(s, l) = 1 and the columns i with Delta(i, r) = 1 are not
-        # r and s (Delta(s, r) = 0 by causality), so there S + E_{r,s} is S.
-        first = T[np.flatnonzero(self.Delta[s])].any(axis=0)
-        last = T[:, np.flatnonzero(self.Delta[:, r])].any(axis=1)
-        return not (first & ~row).any() and not (last & ~col).any()
-
 
 def _counts(X: np.ndarray, Y: np.ndarray, *, dtype=np.int32) -> np.ndarray:
     """The integer product of two 0/1 (or small nonnegative integer) matrices, through
@@ -324,29 +320,40 @@ def _counts(X: np.ndarray, Y: np.ndarray, *, dtype=np.int32) -> np.ndarray:
     return (X.astype(np.float64) @ Y.astype(np.float64)).astype(dtype)
 
 
+_OFF = -(1 << 30)
+"""Added to the tallies of the entries outside S, so that none of them is ever the largest."""
+
+
 class _Tally:
     r"""The greedy removal of :func:`maximal_subset`, with its counts kept up to date.
 
     On the causal part of :math:`\mathbf S` (changed in place):
     :math:`P = \boldsymbol\Delta\mathbf S` and :math:`R = \mathbf S\boldsymbol\Delta`
-    as counts (so :math:`\varphi = \mathrm{Struct}(P)`), the number of chains
+    as counts (so :math:`\varphi = \mathrm{Struct}(P)`, and ``chained`` is
+    :math:`\mathrm{Struct}(R)`), the number of chains
     :math:`W = \mathbf S\boldsymbol\Delta\mathbf S`, the violated entries
-    :math:`E = \mathrm{Struct}(W) \wedge \neg\mathbf S`, and the two tallies
-    :math:`F = E\varphi^T` (how many violated entries :math:`(r, s)` the first link
-    :math:`(r, i)` forces) and :math:`G = \mathrm{Struct}(R)^T E` (likewise for the
-    last link :math:`(l, s)`).  An entry's tally is :math:`F + G` where it is in
-    :math:`\mathbf S`.
+    :math:`E = \mathrm{Struct}(W) \wedge \neg\mathbf S`, and the tallies
+    :math:`T = E\varphi^T + \mathrm{Struct}(R)^T E`: :math:`(E\varphi^T)(r, i)` counts
+    the violated entries :math:`(r, s)` that the first link :math:`(r, i)` forces,
+    :math:`(\mathrm{Struct}(R)^T E)(l, s)` those that the last link :math:`(l, s)` forces.
+    Outside :math:`\mathbf S` the tally is shifted by ``_OFF``, so it never wins;
+    ``best[r]`` and ``at[r]`` are the largest tally in row :math:`r` and the first column
+    that has it.
 
     Removing :math:`e = (r_0, c_0)` changes :math:`P` in column :math:`c_0` only,
     :math:`R` in row :math:`r_0`, :math:`W` in row :math:`r_0` (by
     :math:`P(c_0, \cdot)`) and column :math:`c_0` (by :math:`R(\cdot, r_0)`; the chain
     through :math:`e` twice would need :math:`\boldsymbol\Delta(c_0, r_0) \ne 0`, which
-    causality forbids), hence :math:`E` in that row and column; :math:`F` changes in row
-    :math:`r_0` and, elsewhere, only through the term :math:`s = c_0`, and :math:`G` in
-    column :math:`c_0` and, elsewhere, only through the term :math:`r = r_0`.  So one
-    removal costs a few passes over the matrix instead of two matrix products, and
-    the removals are the same as recomputing every tally from scratch.  The counts
-    other than :math:`W` are at most a dimension of :math:`\mathbf S`, so int32.
+    causality forbids).  So everything but :math:`E(r_0, c_0)` can only fall:
+    :math:`\varphi` loses some :math:`(i, c_0)`, ``chained`` some :math:`(r_0, l)`,
+    :math:`E` some entries of row :math:`r_0` and of column :math:`c_0`, and
+    :math:`E(r_0, c_0)` is set when a chain still forces it.  Each of these changes
+    :math:`T` by a product of two index sets, applied to those entries only
+    (:meth:`remove`), so the tallies stay exactly those recomputed from scratch.  A row's
+    cached maximum is recomputed only when the entry ``at[r]`` fell, for row
+    :math:`r_0`, and where it is in column :math:`c_0`: the only tallies that rise are
+    in row :math:`r_0` and column :math:`c_0`.  The counts other than :math:`W` are at
+    most the sum of the two dimensions of :math:`\mathbf S`, so int32.
     """
 
     def __init__(self, S: np.ndarray, qi: _QITest):
@@ -354,49 +361,115 @@ class _Tally:
         self.m = m
         self.S = S[:N * m, :N * p]  # a view: removals change S
         Delta = qi.Delta
-        self.Delta = Delta
+        self.Delta, self.DeltaT = Delta, np.ascontiguousarray(Delta.T)
         self.P = _counts(Delta, self.S)
         self.R = _counts(self.S, Delta)
         self.W = _counts(self.S, self.P, dtype=np.int64)  # up to rows x columns
-        self.phi, self.chained = self.P > 0, self.R > 0
+        self.phiT = np.ascontiguousarray((self.P > 0).T)
+        self.chained = self.R > 0
         self.E = (self.W > 0) & ~self.S
-        self.F = _counts(self.E, self.phi.T)
-        self.G = _counts(self.chained.T, self.E)
+        self.violated = int(np.count_nonzero(self.E))
+        self.T = _counts(self.E, self.phiT) + _counts(self.chained.T, self.E)
+        self.T[~self.S] += _OFF
+        self.flat = self.T.reshape(-1)
+        self.best = self.T.max(axis=1, initial=_OFF)
+        self.at = self.T.argmax(axis=1)
+        self._mark = np.zeros(self.S.shape[1], dtype=bool)  # scratch: a set of columns
+
+    def _fall(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Lower the tallies of ``rows x cols`` by one; return the rows whose cached
+        maximum was one of them."""
+        if not rows.size or not cols.size:
+            return rows[:0]
+        self.flat[(rows[:, None] * self.T.shape[1] + cols).ravel()] -= 1
+        self._mark[cols] = True
+        hit = rows[self._mark[self.at[rows]]]
+        self._mark[cols] = False
+        return hit
 
     def remove_greedily(self) -> list[tuple[int, int]]:
         """Remove the most-tallied entry (ties: the later in time, then the first in
         stacked order) until no entry is violated; return the removed entries."""
         removed = []
-        while self.E.any():
-            tally = self.F + self.G
-            tally[~self.S] = 0
-            best = tally == tally.max()
-            rows = np.flatnonzero(best.any(axis=1))
+        while self.violated:
+            rows = np.flatnonzero(self.best == self.best.max())
             r = int(rows[np.searchsorted(rows, rows[-1] // self.m * self.m)])
-            worst = (r, int(np.argmax(best[r])))
+            worst = (r, int(self.at[r]))
             self.remove(worst)
             removed.append(worst)
         return removed
 
     def remove(self, entry: tuple[int, int]) -> None:
+        """Remove an entry of :math:`\\mathbf S` and bring every count up to date."""
         r0, c0 = entry
-        S, E, F, G = self.S, self.E, self.F, self.G
+        S, E, T, W = self.S, self.E, self.T, self.W
         S[r0, c0] = False
-        self.W[r0] -= self.P[c0]  # P(c0, .) and R(., r0) do not involve the entry
-        self.W[:, c0] -= self.R[:, r0]
-        self.P[:, c0] -= self.Delta[:, r0]
+        T[r0, c0] += _OFF
+        W[r0] -= self.P[c0]  # P(c0, .) and R(., r0) do not involve the entry
+        W[:, c0] -= self.R[:, r0]
+        self.P[:, c0] -= self.DeltaT[r0]
         self.R[r0] -= self.Delta[c0]
-        old_phi, old_chained = self.phi[:, c0].copy(), self.chained[r0].copy()
-        old_row, old_col = E[r0].copy(), E[:, c0].copy()
-        self.phi[:, c0] = self.P[:, c0] > 0
-        self.chained[r0] = self.R[r0] > 0
-        E[r0] = (self.W[r0] > 0) & ~S[r0]
-        E[:, c0] = (self.W[:, c0] > 0) & ~S[:, c0]
-        # F = E phi^T: rows other than r0 change through s = c0 only; row r0 anew.
-        F[np.ix_(np.flatnonzero(old_col), np.flatnonzero(old_phi))] -= 1
-        F[np.ix_(np.flatnonzero(E[:, c0]), np.flatnonzero(self.phi[:, c0]))] += 1
-        F[r0] = self.phi[:, np.flatnonzero(E[r0])].sum(axis=1)
-        # G = chained^T E: columns other than c0 change through r = r0 only; column c0 anew.
-        G[np.ix_(np.flatnonzero(old_chained), np.flatnonzero(old_row))] -= 1
-        G[np.ix_(np.flatnonzero(self.chained[r0]), np.flatnonzero(E[r0]))] += 1
-        G[:, c0] = self.chained[np.flatnonzero(E[:, c0])].sum(axis=0)
+        lost_phi = np.flatnonzero(self.phiT[c0] & (self.P[:, c0] == 0))
+        lost_chained = np.flatnonzero(self.chained[r0] & (self.R[r0] == 0))
+        col = np.flatnonzero(E[:, c0])  # E before the removal: neither holds (r0, c0)
+        row = np.flatnonzero(E[r0])
+        cleared_col = col[W[col, c0] == 0]
+        cleared_row = row[W[r0, row] == 0]
+        forced = bool(W[r0, c0] > 0)
+        # E phi^T, one change at a time: phi(., c0) loses lost_phi (with the old E(., c0));
+        # E(., c0) loses cleared_col; E(r0, .) loses cleared_row; E(r0, c0) is set.
+        hits = [self._fall(col, lost_phi)]
+        self.phiT[c0, lost_phi] = False
+        reach = np.flatnonzero(self.phiT[c0])
+        hits.append(self._fall(cleared_col, reach))
+        if cleared_row.size:
+            T[r0] -= self.phiT[cleared_row].sum(axis=0, dtype=np.int32)
+        if forced:
+            T[r0, reach] += 1
+        # chained^T E likewise: chained(r0, .) loses lost_chained (with the old E(r0, .));
+        # E(r0, .) loses cleared_row; E(., c0) loses cleared_col; E(r0, c0) is set.
+        hits.append(self._fall(lost_chained, row))
+        self.chained[r0, lost_chained] = False
+        chained = np.flatnonzero(self.chained[r0])
+        hits.append(self._fall(chained, cleared_row))
+        if cleared_col.size:
+            T[:, c0] -= self.chained[cleared_col].sum(axis=0, dtype=np.int32)
+        if forced:
+            T[chained, c0] += 1
+        E[cleared_col, c0] = False
+        E[r0, cleared_row] = False
+        E[r0, c0] = forced
+        self.violated += forced - cleared_col.size - cleared_row.size
+        # The cached maxima: rescan the rows whose maximum fell, row r0 and the rows whose
+        # maximum is in column c0; elsewhere a tally rose only in column c0.
+        rescan = np.unique(np.concatenate([[r0], *hits, np.flatnonzero(self.at == c0)]))
+        self.best[rescan] = T[rescan].max(axis=1)
+        self.at[rescan] = T[rescan].argmax(axis=1)
+        if forced:
+            value = T[chained, c0]
+            better = (value > self.best[chained]) | (
+                (value == self.best[chained]) & (c0 < self.at[chained]))
+            self.best[chained[better]], self.at[chained[better]] = value[better], c0
+
+    def addable(self, entry: tuple[int, int]) -> bool:
+        r"""Whether :math:`\mathbf S + E_{r,s}` is QI, for a QI :math:`\mathbf S`.
+
+        A violating chain of :math:`\mathbf S' = \mathbf S + E_{r,s}` that did not use
+        :math:`(r, s)` would be one of :math:`\mathbf S`, so it uses it as its first
+        link, and then :math:`(\boldsymbol\Delta\mathbf S')(s, \cdot) \le
+        \mathbf S'(r, \cdot)` must fail, or as its last, and then
+        :math:`(\mathbf S'\boldsymbol\Delta)(\cdot, r) \le \mathbf S'(\cdot, s)` must
+        fail.  :math:`\boldsymbol\Delta(s, r) = 0` (causality), so these are
+        :math:`P(s, \cdot)` and :math:`R(\cdot, r)` of :math:`\mathbf S`."""
+        r, s = entry
+        row, col = self.S[r].copy(), self.S[:, s].copy()  # of S + E_{r,s}
+        row[s] = col[r] = True
+        return not ((self.P[s] > 0) & ~row).any() and not ((self.R[:, r] > 0) & ~col).any()
+
+    def add(self, entry: tuple[int, int]) -> None:
+        """Add an entry back to :math:`\\mathbf S`, keeping :math:`P` and :math:`R` (all
+        that :meth:`addable` reads) up to date."""
+        r, s = entry
+        self.S[r, s] = True
+        self.P[:, s] += self.DeltaT[r]
+        self.R[r] += self.Delta[s]

@@ -122,8 +122,9 @@ def test_maximal_and_maximum_subsets_by_brute_force(case):
 def test_the_greedy_tallies_stay_exact_under_removals(case, data):
     """maximal_subset updates its tallies after each removal instead of recomputing them:
     after every removal (in an order drawn here) they equal the tallies counted from the
-    violated entries of Definition 2, with plain Python sets."""
-    from qigraph.nearest import _QITest, _Tally
+    violated entries of Definition 2, with plain Python sets, and the cached row maxima
+    are those of the tallies."""
+    from qigraph.nearest import _OFF, _QITest, _Tally
 
     plant, structure = case
     N, m, p = structure.horizon, structure.inputs, structure.outputs
@@ -145,11 +146,72 @@ def test_the_greedy_tallies_stay_exact_under_removals(case, data):
         violated = {(r, s) for r in range(rows) for s in range(cols) if not T[r, s] and any(
             T[r, i] and (i, s) in phi for i in range(cols))}
         assert {tuple(map(int, e)) for e in np.argwhere(tally.E)} == violated
+        assert tally.violated == len(violated)
         first = [[sum((r, s) in violated for s in range(cols) if (i, s) in phi)
                   for i in range(cols)] for r in range(rows)]
         last = [[sum((r, s) in violated for r in range(rows) if (r, l) in chained)
                  for s in range(cols)] for l in range(rows)]  # noqa: E741
-        assert tally.F.tolist() == first and tally.G.tolist() == last
+        assert tally.T.tolist() == [[first[r][c] + last[r][c] + (0 if T[r, c] else _OFF)
+                                     for c in range(cols)] for r in range(rows)]
+        assert tally.best.tolist() == tally.T.max(axis=1).tolist()
+        assert tally.at.tolist() == tally.T.argmax(axis=1).tolist()
+
+
+def greedy_by_the_rule(plant, structure) -> np.ndarray:
+    """maximal_subset's documented rule, recomputed from scratch at every step with plain
+    integer matrices from :mod:`tests.definition`: remove the entry of S that is a link of
+    the most violated entries (ties: the latest block row, then the first row, then the
+    first column), until none is violated; then offer the removed entries back in stacked
+    order, in passes, keeping each that leaves the structure QI by Definition 2."""
+    N, m, p = structure.horizon, structure.inputs, structure.outputs
+    cb = definition.stacked_cb(plant, N)
+    delta = definition.struct_cb(cb)[:N * p, :N * m].astype(np.int64)
+    S = definition.stacked_s(structure)
+    T = S[:N * m, :N * p]  # a view
+    removed = []
+    while True:
+        phi = (delta @ T) > 0
+        chained = (T.astype(np.int64) @ delta) > 0
+        E = ((T.astype(np.int64) @ phi) > 0) & ~T
+        if not E.any():
+            break
+        tally = E.astype(np.int64) @ phi.T + chained.T.astype(np.int64) @ E
+        tally[~T] = -1
+        best = [(r, c) for r, c in zip(*np.nonzero(tally == tally.max()), strict=True)]
+        latest = max(r // m for r, _ in best)
+        worst = min((r, c) for r, c in best if r // m == latest)
+        T[worst] = False
+        removed.append(tuple(map(int, worst)))
+    grown = True
+    while grown:
+        grown = False
+        for e in sorted(removed):
+            if not T[e]:
+                T[e] = True
+                if definition.violated_entries(plant, as_structure(S, structure), cb=cb):
+                    T[e] = False
+                else:
+                    grown = True
+    return S
+
+
+@st.composite
+def medium_cases(draw):
+    """A plant and a blocks structure of up to 36 causal entries (many violated)."""
+    m, p, N = draw(st.sampled_from(((2, 2, 4), (3, 2, 4), (2, 3, 3), (3, 3, 3), (1, 2, 6))))
+    plant = draw(plants(m=m, p=p))
+    return plant, draw(structures(m=m, p=p, horizon=N, kind="blocks"))
+
+
+@settings(max_examples=examples(60))
+@given(st.one_of(small_cases(), medium_cases(), cases(modes=("near", "random")).map(
+    lambda case: (case.plant, case.structure))))
+def test_maximal_subset_follows_its_documented_rule(case):
+    """The incremental tallies and the cached maxima pick the same entries as recomputing
+    every tally at every step: the same sub-structure."""
+    plant, structure = case
+    assert np.array_equal(maximal_subset(plant, structure).stacked(),
+                          greedy_by_the_rule(plant, structure))
 
 
 def _without(S, dropped):
