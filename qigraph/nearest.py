@@ -375,6 +375,7 @@ class _Tally:
         self.best = self.T.max(axis=1, initial=_OFF)
         self.at = self.T.argmax(axis=1)
         self._mark = np.zeros(self.S.shape[1], dtype=bool)  # scratch: a set of columns
+        self._rows = np.zeros(self.S.shape[0], dtype=bool)  # and a set of rows
 
     def _fall(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Lower the tallies of ``rows x cols`` by one; return the rows whose cached
@@ -442,9 +443,16 @@ class _Tally:
         self.violated += forced - cleared_col.size - cleared_row.size
         # The cached maxima: rescan the rows whose maximum fell, row r0 and the rows whose
         # maximum is in column c0; elsewhere a tally rose only in column c0.
-        rescan = np.unique(np.concatenate([[r0], *hits, np.flatnonzero(self.at == c0)]))
-        self.best[rescan] = T[rescan].max(axis=1)
-        self.at[rescan] = T[rescan].argmax(axis=1)
+        marked = self._rows
+        marked[r0] = True
+        marked[self.at == c0] = True
+        for rows in hits:
+            marked[rows] = True
+        rescan = np.flatnonzero(marked)
+        marked[rescan] = False
+        tallies = T[rescan]
+        self.at[rescan] = at = tallies.argmax(axis=1)
+        self.best[rescan] = tallies[np.arange(rescan.size), at]
         if forced:
             value = T[chained, c0]
             better = (value > self.best[chained]) | (
