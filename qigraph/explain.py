@@ -152,8 +152,6 @@ class Explanation:
 
     def blocks(self) -> dict[tuple[int, int], list[Chain]]:
         """The chains grouped by the block :math:`(k, j)` of their missing entry, in order."""
-        if "chains" in self.__dict__:
-            return {(k, j): list(self.chains[a:b]) for k, j, a, b in self._groups()}
         return {(k, j): self._chains(a, b) for k, j, a, b in self._groups()}
 
     def to_dict(self) -> dict:
@@ -247,17 +245,16 @@ def explain(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     if violated:
         S = structure.stacked()
         new = close_stacked(S, deltas, horizon=N, inputs=m, outputs=p) & ~S
-        # (k, j, a, b) in order: the stacked (k m + a, j p + b) with the axes (a, j) swapped
-        k, j, a, b = np.nonzero(new.reshape(N + 1, m, N + 1, p).transpose(0, 2, 1, 3))
-        additions = _records(ENTRY, k, j, a, b)
+        additions = np.empty(int(np.count_nonzero(new)), dtype=ENTRY)
+        filled = 0
+        for k in range(N + 1):  # (k, j, a, b) in order: block row k with (a, j) swapped
+            at = np.flatnonzero(new[k * m:(k + 1) * m].reshape(m, N + 1, p).transpose(1, 0, 2))
+            j, a, b = np.unravel_index(at, (N + 1, m, p))
+            for name, column in zip("kjab", (k, j, a, b), strict=True):
+                additions[name][filled:filled + at.size] = column
+            filled += at.size
     return Explanation(qi=not violated, method="product", arithmetic=arithmetic,
                        witnesses=np.ascontiguousarray(table, dtype=np.int32).view(WITNESS)[:, 0],
                        additions=additions,
                        tolerance=float(rtol) if arithmetic == "numeric" else None)
 
-
-def _records(dtype: np.dtype, *columns: np.ndarray) -> np.ndarray:
-    out = np.empty(columns[0].size, dtype=dtype)
-    for name, column in zip(dtype.names, columns, strict=True):
-        out[name] = column
-    return out

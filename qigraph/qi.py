@@ -372,19 +372,37 @@ def _product_table(structure: InformationStructure, deltas, *, limit: int | None
     phi = binary.or_product(Delta, inner)
     left = binary.Packed.of(S[m:N * m, p:N * p])
     excess = binary.or_product(left, phi).excess(binary.Packed.of(S[m:N * m, :N * p]))
-    violated = excess.count()
+    per_k = np.bitwise_count(excess.words).reshape(N - 1, -1).sum(axis=1)
+    violated = int(per_k.sum())
     if not violated or limit == 0:
         return violated, _NO_ENTRIES
-    k, j, a, b = _entries(excess, N=N, m=m, p=p, limit=limit)
-    cols, at = _distinct(j * p + b, N * p)
-    # S(ka, hc) phi(hc, jb) = 1 needs j < h <= k; Delta(hc, ld) S(ld, jb) = 1, j <= l < h.
-    i = _first_common(left.words, (k - 1) * m + a, _columns(phi, cols), at, j * p // 64)
-    h, c = np.divmod(i, p)
-    h += 1
-    moved = _first_common(Delta.words, (h - 1) * p + c, _columns(inner, cols), at,
-                          j * m // 64)
-    l, d = np.divmod(moved, m)  # noqa: E741
-    return violated, _table(k, h, h - l - 1, j, a, c, d, b)
+    total = violated if limit is None else min(limit, violated)
+    # The distinct columns j p + b of the entries listed, each column of phi and of S
+    # packed once as a row; then the entries block row by block row, in pieces of about
+    # _PIECE entries, each written into its rows of the table.
+    blocks = int(np.searchsorted(np.cumsum(per_k), total)) + 1
+    used = binary.unpack(np.bitwise_or.reduce(excess.words[:blocks * m], axis=0)[None],
+                         N * p)[0]
+    cols = np.flatnonzero(used)
+    at = np.cumsum(used) - 1  # column -> its row in phi_cols and S_cols
+    phi_cols, S_cols = _columns(phi, cols), _columns(inner, cols)
+    out = np.empty((total, 8), dtype=np.int32)
+    filled, q = 0, 0
+    while filled < total:
+        stop = q + 1 + int(np.searchsorted(np.cumsum(per_k[q + 1:blocks]), _PIECE))
+        k, j, a, b = _ones(excess, N=N, m=m, p=p, start=q, stop=min(stop, blocks))
+        k, j, a, b = (x[:total - filled] for x in (k, j, a, b))
+        # S(ka, hc) phi(hc, jb) = 1 needs j < h <= k; Delta(hc, ld) S(ld, jb) = 1, j <= l < h.
+        col = at[j * p + b]
+        i = _first_common(left.words, (k - 1) * m + a, phi_cols, col, j * p // 64)
+        h, c = np.divmod(i, p)
+        h += 1
+        moved = _first_common(Delta.words, (h - 1) * p + c, S_cols, col, j * m // 64)
+        l, d = np.divmod(moved, m)  # noqa: E741
+        for t, column in enumerate((k, h, h - l - 1, j, a, c, d, b)):
+            out[filled:filled + k.size, t] = column
+        filled, q = filled + k.size, stop
+    return violated, out
 
 
 def _table(*columns: np.ndarray) -> np.ndarray:
@@ -400,32 +418,18 @@ _NO_ENTRIES = np.zeros((0, 8), dtype=np.int32)
 _CHUNK_BYTES = 1 << 24
 """The work arrays of the vectorised listings are cut into pieces of about this size."""
 
-
-def _entries(excess: binary.Packed, *, N: int, m: int, p: int, limit: int | None
-             ) -> tuple[np.ndarray, ...]:
-    """The first ``limit`` ones of ``excess`` (block rows k = 1..N-1, block columns
-    j = 0..N-1) in the order (k, j, a, b), as four index arrays; only the block rows
-    needed are unpacked."""
-    per_k = np.bitwise_count(excess.words).reshape(N - 1, -1).sum(axis=1)
-    blocks = N - 1 if limit is None else min(
-        N - 1, int(np.searchsorted(np.cumsum(per_k), limit)) + 1)
-    step = max(1, _CHUNK_BYTES // (m * N * p))
-    parts = []
-    for q in range(0, blocks, step):
-        stop = min(blocks, q + step)
-        bits = excess.row_range(q * m, stop * m).unpack().reshape(stop - q, m, N, p)
-        at = np.flatnonzero(np.ascontiguousarray(bits.transpose(0, 2, 1, 3)))
-        dk, j, a, b = np.unravel_index(at, (stop - q, N, m, p))
-        parts.append((dk + (q + 1), j, a, b))
-    return tuple(np.concatenate(x)[:limit] for x in zip(*parts, strict=True))
+_PIECE = 1 << 17
+"""The ``product`` listing finds the witnesses of about this many entries at a time."""
 
 
-def _distinct(values: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
-    """``np.unique(values, return_inverse=True)`` for integers in ``[0, bound)``, without
-    sorting."""
-    present = np.zeros(bound, dtype=bool)
-    present[values] = True
-    return np.flatnonzero(present), (np.cumsum(present) - 1)[values]
+def _ones(excess: binary.Packed, *, N: int, m: int, p: int, start: int, stop: int
+          ) -> tuple[np.ndarray, ...]:
+    """The ones of block rows ``start + 1 .. stop`` of ``excess`` (block rows k = 1..N-1,
+    block columns j = 0..N-1) in the order (k, j, a, b), as four index arrays."""
+    bits = excess.row_range(start * m, stop * m).unpack().reshape(stop - start, m, N, p)
+    at = np.flatnonzero(np.ascontiguousarray(bits.transpose(0, 2, 1, 3)))
+    dk, j, a, b = np.unravel_index(at, (stop - start, N, m, p))
+    return dk + (start + 1), j, a, b
 
 
 def _columns(P: binary.Packed, cols: np.ndarray) -> np.ndarray:

@@ -29,11 +29,9 @@ def test_chains_are_paths_without_the_direct_edge(case):
     why = explain(plant, structure)
     expected = definition.violated_entries(plant, structure)
     assert why.qi == (not expected)
-    fresh = explain(plant, structure).blocks()  # built block by block, not from .chains
     assert [c.violation.entry for c in why.chains] == sorted(expected)
     assert [c.violation for c in why.chains] == list(qg.check(
         plant, structure, method="product", max_violations=None).violations)
-    assert why.blocks() == fresh
     assert why.witnesses.size == len(expected) and why.witnesses.dtype.names == tuple("khgjacdb")
     deltas = definition.markov_patterns(plant, max(structure.horizon - 1, 0))
     G = time_expanded_graph(structure, deltas)
@@ -44,7 +42,9 @@ def test_chains_are_paths_without_the_direct_edge(case):
         assert G.edges[nodes[1], nodes[2]]["g"] == chain.violation.g
         assert not G.has_edge(*chain.missing) and chain.missing == (nodes[0], nodes[3])
     groups = why.blocks()
-    assert sum(len(c) for c in groups.values()) == len(why.chains)
+    assert [c for chains in groups.values() for c in chains] == list(why.chains)
+    assert all(c.violation.k == k and c.violation.j == j
+               for (k, j), chains in groups.items() for c in chains)
     closed = definition.closure(definition.stacked_s(structure),
                                 definition.struct_cb(definition.stacked_cb(plant,
                                                                            structure.horizon)))

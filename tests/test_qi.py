@@ -316,8 +316,9 @@ def test_each_method_lists_the_witness_of_its_rule(case):
 
 
 def test_the_listing_in_small_pieces(monkeypatch):
-    """The vectorised listing cuts its work arrays into pieces (``_CHUNK_BYTES``): with
-    pieces of a few bytes the violations are the same, on several words per row."""
+    """The vectorised listing cuts its work into pieces (``_CHUNK_BYTES``, ``_PIECE``):
+    with pieces of a few bytes and entries the violations are the same, on several words
+    per row."""
     from qigraph import qi
 
     rng = np.random.default_rng(3)
@@ -329,6 +330,7 @@ def test_the_listing_in_small_pieces(monkeypatch):
     assert whole.violated_entries > 100
     assert list(whole.violations) == witnesses_by_the_rule(plant, st, "product")
     monkeypatch.setattr(qi, "_CHUNK_BYTES", 8)
+    monkeypatch.setattr(qi, "_PIECE", 5)
     assert qg.check(plant, st, method="product", max_violations=None) == whole
     assert qg.check(plant, st, method="product", max_violations=150).violations == (
         whole.violations[:150])
