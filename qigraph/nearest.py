@@ -352,8 +352,9 @@ class _Tally:
     (:meth:`remove`), so the tallies stay exactly those recomputed from scratch.  A row's
     cached maximum is recomputed only when the entry ``at[r]`` fell, for row
     :math:`r_0`, and where it is in column :math:`c_0`: the only tallies that rise are
-    in row :math:`r_0` and column :math:`c_0`.  The counts other than :math:`W` are at
-    most the sum of the two dimensions of :math:`\mathbf S`, so int32.
+    in row :math:`r_0` and column :math:`c_0`.  The counts are int32: those other than
+    :math:`W` are at most the sum of the two dimensions of :math:`\mathbf S`, and
+    :math:`W` at most their product (int64 when that does not fit).
     """
 
     def __init__(self, S: np.ndarray, qi: _QITest):
@@ -364,7 +365,8 @@ class _Tally:
         self.Delta, self.DeltaT = Delta, np.ascontiguousarray(Delta.T)
         self.P = _counts(Delta, self.S)
         self.R = _counts(self.S, Delta)
-        self.W = _counts(self.S, self.P, dtype=np.int64)  # up to rows x columns
+        rows, cols = self.S.shape  # W(r, s) <= cols * rows: int32 unless that overflows
+        self.W = _counts(self.S, self.P, dtype=np.int32 if rows * cols < 2**31 else np.int64)
         self.phiT = np.ascontiguousarray((self.P > 0).T)
         self.chained = self.R > 0
         self.E = (self.W > 0) & ~self.S
