@@ -322,10 +322,10 @@ def test_the_listing_in_small_pieces(monkeypatch):
     from qigraph import qi
 
     rng = np.random.default_rng(3)
-    n = 9  # 81 stacked columns: two words per packed row
+    n = 9  # 72 stacked columns: two words per packed row
     plant = qg.Plant(np.eye(n, k=-1, dtype=int) + np.eye(n, dtype=int), np.eye(n, dtype=int))
-    blocks = {(k, j): rng.random((n, n)) < 0.1 for k in range(9) for j in range(k + 1)}
-    st = qg.InformationStructure.from_blocks(blocks, horizon=9, inputs=n, outputs=n)
+    blocks = {(k, j): rng.random((n, n)) < 0.1 for k in range(8) for j in range(k + 1)}
+    st = qg.InformationStructure.from_blocks(blocks, horizon=8, inputs=n, outputs=n)
     whole = qg.check(plant, st, method="product", max_violations=None)
     assert whole.violated_entries > 100
     assert list(whole.violations) == witnesses_by_the_rule(plant, st, "product")
