@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import binary
-from .classes import REDUCED_TESTS
+from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
 from .report import QIReport, Violation, inequality_text
@@ -355,6 +355,8 @@ def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
             + ", ".join(REDUCED_TESTS) + ")",
             found=f"class {structure.kind!r}; use method 'theorem' or 'auto'")
     count, violations = test(structure, deltas, n=plant.n)
+    if isinstance(violations, EntryViolations):  # one per violated entry, in order, on demand
+        return count, len(violations), list(violations[:limit])
     found: Found = {}
     for v in violations:
         found.setdefault(v.entry, v)

@@ -215,8 +215,9 @@ def test_builder_errors(call, message):
     assert str(info.value).startswith(message)
 
 
-def test_reduced_tests_exist_for_sensing_classes_only():
-    assert set(REDUCED_TESTS) == {"sensing", "sensing-communication"}
+def test_reduced_tests_exist_for_the_sensing_and_delay_classes():
+    assert set(REDUCED_TESTS) == {"sensing", "sensing-communication", "delays",
+                                  "time-varying-delays"}
 
 
 # -- Corollary 1 as printed versus with the horizon -----------------------------------------

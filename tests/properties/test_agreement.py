@@ -126,13 +126,16 @@ def test_numeric_arithmetic_is_exact_on_small_integer_plants(plant):
 @given(plants(), st.data())
 def test_corollaries_with_the_horizon_equal_theorem_1_for_every_horizon(plant, data):
     """Corollaries 1 and 2 with g <= min(n, N-1) - 1 decide QI for every horizon N, also
-    N <= n where the printed Corollary 1 (g <= n-1) is stricter than QI."""
-    kind = data.draw(st.sampled_from(sorted(REDUCED_TESTS)))
+    N <= n where the printed Corollary 1 (g <= n-1) is stricter than QI; and Corollary D
+    (time-varying delays change with N: tests/test_delays.py)."""
+    kind = data.draw(st.sampled_from(("sensing", "sensing-communication", "delays")))
     base = data.draw(structures(m=plant.m, p=plant.p, horizon=1, kind=kind))
     par = base.parameters
     for N in range(1, plant.n + 3):
         if kind == "sensing":
             structure = qg.sensing(par["S"], horizon=N)
+        elif kind == "delays":
+            structure = qg.delays(par["delays"], horizon=N)
         else:
             structure = qg.sensing_communication(par["S"], par["Z"], horizon=N)
         corollary = qg.check(plant, structure, method="corollary")
