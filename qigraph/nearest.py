@@ -20,7 +20,10 @@ two structures nearby are:
 
 Here :math:`\boldsymbol\Delta = \mathrm{Struct}(\mathbf{CB})` has block :math:`(h, l)`
 equal to :math:`\Delta_{h-l-1}` for :math:`l < h`.  Every structure returned has
-``kind = "blocks"`` and ``parameters = {"from": <the original kind>}``.
+``kind = "blocks"`` and ``parameters = {"from": <the original kind>}``, except the
+closure of a class whose closure stays in the class
+(:data:`qigraph.classes.CLASS_CLOSURES`: ``delays``, ``time-varying-delays``), which is
+a structure of that class with its parameters.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from itertools import combinations
 import numpy as np
 
 from . import binary
+from .classes import CLASS_CLOSURES
 from .errors import InvalidInputError
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, require_compatible
 from .structure import InformationStructure
@@ -124,7 +128,11 @@ def closure(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     Returns
     -------
     InformationStructure
-        ``kind="blocks"``, ``parameters={"from": structure.kind}``.
+        For a class of :data:`qigraph.classes.CLASS_CLOSURES` (``delays``,
+        ``time-varying-delays``), a structure of that class, computed on its
+        parameters (the same set of entries: the least QI structure containing a delay
+        structure is a delay structure); else ``kind="blocks"``,
+        ``parameters={"from": structure.kind}``.
 
     Examples
     --------
@@ -138,8 +146,18 @@ def closure(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     [[4, 2]]
     >>> qg.check(problem.plant, closed).qi, closed.kind
     (True, 'blocks')
+
+    A delay structure stays one: which links must be how fast.
+
+    >>> plant = qg.Plant([[0]], [[1, 0]], [[0], [1]])       # input 0 moves output 1
+    >>> closed = closure(plant, qg.delays([[0, "inf"], ["inf", 1]], horizon=4))
+    >>> closed.kind, closed.parameters["delays"].tolist()
+    ('delays', [[0.0, inf], [2.0, 1.0]])
     """
     deltas = _patterns(plant, structure, arithmetic=arithmetic, rtol=rtol)
+    within = CLASS_CLOSURES.get(structure.kind)
+    if within is not None:
+        return within(structure, deltas)
     S = close_stacked(structure.stacked(), deltas, horizon=structure.horizon,
                       inputs=structure.inputs, outputs=structure.outputs)
     return _as_blocks(S, structure)

@@ -5,11 +5,18 @@ a maximal QI sub-structure (maximal, not necessarily maximum); with ``--maximum`
 QI sub-structure with the most entries, by exact search (small structures only).  The output is a problem
 file with the same plant (and ``[control]`` section, if any), TOML or JSON by its
 extension.  Exits 0 when written, 2 on bad input.
+
+The closure of a ``delays`` or ``time-varying-delays`` structure is written as a structure of
+its class (the least QI structure containing one is one), and the summary names the delays
+that had to be shortened: which links must be how fast.  Other class structures are
+written as blocks, and the summary says why for ``sensing`` and ``sensing-communication``.
 """
 
 from __future__ import annotations
 
 import argparse
+
+import numpy as np
 
 from ..errors import InvalidInputError
 from ..report import plural
@@ -72,10 +79,49 @@ def _closure(args: argparse.Namespace) -> int:
         what = (f"a {kind} QI sub-structure{how[args.arithmetic]}, "
                 f"{plural(before - after, 'entry', 'entries')} removed")
     else:
-        what = (f"the QI closure{how[args.arithmetic]}, "
+        what = (f"the QI closure{how[args.arithmetic]}{_as_class(problem.structure, structure)}, "
                 f"{plural(after - before, 'entry', 'entries')} added")
     if names:
-        what += ": " + ", ".join(names[:LIST_CHANGES]) + (
-            f" and {len(names) - LIST_CHANGES} more" if len(names) > LIST_CHANGES else "")
+        what += ": " + _listed(names)
+    if structure.kind in ("delays", "time-varying-delays"):
+        shortened = _shortened(problem.structure.parameters["delays"],
+                               structure.parameters["delays"])
+        if shortened:
+            what += "; delays shortened: " + _listed(shortened)
     print(f"{args.file}: wrote {args.out}: {what}")
     return EXIT_OK
+
+
+_FALLBACK = {
+    "sensing": "as blocks (the least QI sensing structure containing it is larger in "
+               "general)",
+    "sensing-communication": "as blocks (the sensing-communication class has no least QI "
+                             "superset in general)",
+}
+"""Why the closure of a class structure is written as blocks (``docs/theory.rst``,
+"Closure within a class")."""
+
+
+def _as_class(given, closed) -> str:
+    if closed.kind == given.kind and given.kind != "blocks":
+        return (f", as a {given.kind} structure (the least QI structure containing one "
+                "is one)")
+    reason = _FALLBACK.get(given.kind)
+    return f", {reason}" if reason else ""
+
+
+def _shortened(before, after) -> list[str]:
+    """``delays[a][b] x -> y`` (``delays[k][a][b]`` for time-varying delays) for each
+    delay the closure changed."""
+    old, new = np.asarray(before, dtype=float), np.asarray(after, dtype=float)
+    return [f"delays{''.join(f'[{i}]' for i in index)} {_delay(old[index])} -> "
+            f"{_delay(new[index])}" for index in map(tuple, np.argwhere(old != new))]
+
+
+def _delay(x: float) -> str:
+    return "inf" if np.isinf(x) else str(int(x))
+
+
+def _listed(names: list[str]) -> str:
+    return ", ".join(names[:LIST_CHANGES]) + (
+        f" and {len(names) - LIST_CHANGES} more" if len(names) > LIST_CHANGES else "")
