@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 __all__ = ["ProofResult", "SCRIPTS", "Tally", "main_for"]
 
 SCRIPTS = ("lemma_binary", "theorem1", "corollary1", "lemma_encoding", "corollary2",
-           "example1", "proposition1")
-"""The proof scripts, in the paper's order."""
+           "example1", "proposition1", "corollary_delays")
+"""The proof scripts, in the paper's order, then qigraph's own corollaries."""
 
 
 @dataclass(frozen=True)

@@ -397,8 +397,8 @@ def _minplus(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _chains(capped: np.ndarray, lags: np.ndarray, N: int):
     r"""The shortest chains of a delay matrix truncated at :math:`N`:
-    :math:`\sigma_{ab} = \min(N, \min_{c,d} \hat d_{ac} + p_{cd} + \hat d_{db})` and the
-    first :math:`(c, d)` attaining it."""
+    :math:`\sigma_{ab} = \min(N, \min_{c,d} \hat d_{ac} + p_{cd} + \hat d_{db})` and a
+    :math:`(c, d)` attaining it (the least :math:`d`, then the least :math:`c`)."""
     P = np.minimum(lags, N).astype(np.int64)
     first, via_c = _minplus(capped, P)             # (a, d): min_c d_ac + p_cd
     sigma, via_d = _minplus(first, capped)          # (a, b): min_d (...) + d_db
@@ -435,8 +435,9 @@ def delays_test(structure: InformationStructure, deltas, *, n: int
         \sigma_{ab} = \min_{c, d}\, (d_{ac} + p_{cd} + d_{db}),
 
     :math:`N - T` of them for each lag :math:`T = k - j`; each is reported as the
-    Theorem 1 violation of the shortest chain, :math:`(c, d)` the first attaining
-    :math:`\sigma_{ab}`, :math:`h = k - d_{ac}`, :math:`g = p_{cd} - 1`.  The proof is
+    Theorem 1 violation of a shortest chain (the least :math:`d`, then the least
+    :math:`c`, attaining :math:`\sigma_{ab}`), :math:`h = k - d_{ac}`,
+    :math:`g = p_{cd} - 1`.  The proof is
     in ``docs/theory.rst`` ("Delay structures"); ``proofs/corollary_delays.py``
     checks it against Definition 2.
 

@@ -104,8 +104,8 @@ _FALLBACK = {
 
 def _as_class(given, closed) -> str:
     if closed.kind == given.kind and given.kind != "blocks":
-        return (f", as a {given.kind} structure (the least QI structure containing one "
-                "is one)")
+        return (f", as a {given.kind} structure (the least QI structure containing a "
+                f"{given.kind} structure is one)")
     reason = _FALLBACK.get(given.kind)
     return f", {reason}" if reason else ""
 
