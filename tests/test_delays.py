@@ -13,7 +13,7 @@ import types
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
@@ -71,11 +71,10 @@ def assert_same_as_theorem(plant, structure) -> qg.QIReport:
 
 @settings(max_examples=examples(80))
 @given(any_plants(), st.data())
-@example(qg.Plant([[0]], [[1, 0]], [[0], [1]]), None)  # the docstring's chain, pinned below
 def test_corollary_d_equals_theorem_1_at_every_horizon(plant, data):
     """One delay matrix at N = 1..6: short horizons included, delays at N, beyond N and
     infinite, and plants whose Markov parameter vanishes by cancellation."""
-    d = [[0, "inf"], [3, 1]] if data is None else data.draw(delay_matrices(plant.m, plant.p))
+    d = data.draw(delay_matrices(plant.m, plant.p))
     for N in HORIZONS:
         structure = qg.delays(d, horizon=N)
         theorem = assert_same_as_theorem(plant, structure)
@@ -90,8 +89,8 @@ def test_corollary_d_is_exact_where_the_infinite_horizon_condition_is_not():
     infinite-horizon condition d_ab <= d_ac + p_cd + d_db says "not QI" at N = 2 too, and
     for d_10 = N it differs from d_10 = inf, which mean the same structure."""
     plant = qg.Plant([[0]], [[1, 0]], [[0], [1]])   # Delta_0 = [[0, 0], [1, 0]]
-    assert [qg.check(plant, qg.delays([[0, "inf"], [3, 1]], horizon=N)).qi
-            for N in (1, 2, 3, 4)] == [True, True, False, False]
+    assert [assert_same_as_theorem(plant, qg.delays([[0, "inf"], [3, 1]], horizon=N)).qi
+            for N in HORIZONS] == [True, True, False, False, False, False]
     assert qg.delays([[0, "inf"], [2, 1]], horizon=2) == qg.delays([[0, "inf"], ["inf", 1]],
                                                                   horizon=2)
 
