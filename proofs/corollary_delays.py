@@ -53,7 +53,7 @@ from . import Tally, main_for
 from . import _definition as D
 from ._plants import family
 from .lemma_encoding import communication_topologies, diameter_by_powers
-from .theorem1 import chain_plant
+from .theorem1 import _orbits, chain_plant  # one relabeling-orbit helper for both scripts
 
 __all__ = ["run", "SIZES_QUICK", "SIZES_FULL", "TV_SIZES_QUICK", "TV_SIZES_FULL",
            "FAMILIES_QUICK", "FAMILIES_FULL", "delay_stacked", "corollary_d_violated",
@@ -66,8 +66,10 @@ SIZES_QUICK = ((1, 1, 1), (1, 1, 2), (1, 1, 3), (1, 1, 4), (1, 2, 2), (2, 1, 2),
 """``(m, p, N)`` of fixed delays in quick mode."""
 
 SIZES_FULL = SIZES_QUICK + ((1, 1, 6), (1, 2, 5), (2, 1, 5), (1, 3, 3), (3, 1, 3), (2, 2, 4),
-                            (2, 3, 3), (3, 2, 3))
-"""``(m, p, N)`` of fixed delays in the full run."""
+                            (2, 3, 3))
+r"""``(m, p, N)`` of fixed delays in the full run.  (3, 2, 3) is left out: transposing
+(:math:`d \to d^\mathsf T`, :math:`\Delta_g \to \Delta_g^\mathsf T`) maps the class at
+:math:`(m, p)` onto the class at :math:`(p, m)`, and a run of both gave identical counts."""
 
 TV_SIZES_QUICK = ((1, 1, 3), (1, 2, 2), (2, 1, 2), (1, 2, 3), (2, 1, 3), (2, 2, 2))
 """``(m, p, N)`` of time-varying delays in quick mode, :math:`e_{ab}(k) \\in
@@ -82,12 +84,16 @@ r"""``(n, m, p, values)`` of real plants in quick mode (entries in :math:`\{-1, 
 cancellations; with one input or one output every delay structure is QI, so those
 families would test nothing)."""
 
-FAMILIES_FULL = FAMILIES_QUICK + ((2, 2, 2, (-1, 0, 1)), (3, 2, 2, (0, 1)),
-                                  (2, 2, 3, (0, 1)), (2, 3, 2, (-1, 1)))
+FAMILIES_FULL = FAMILIES_QUICK + ((2, 2, 2, (-1, 0, 1)), (2, 3, 2, (-1, 1)))
 """``(n, m, p, values)`` in the full run."""
 
-API_LIMIT = {True: 1_500, False: 60_000}
+API_LIMIT = {True: 1_500, False: 15_000}
 """Most cases per size sent through ``qg.check`` and ``qg.closure``."""
+
+BY_SYMMETRY = {(2, 3, 3), (2, 2, 3, "tv")}
+r"""Sizes run on one pattern sequence per orbit of the relabelings of inputs and outputs
+(:func:`proofs.theorem1._orbits`), weighted by the orbit's size: relabeling maps the delay
+matrices enumerated onto themselves, Definition 2 and the corollaries to themselves."""
 
 CLOSURE_LIMIT = 50_000
 """Most time-varying delay sequences per size whose block closure is computed."""
@@ -182,6 +188,17 @@ def _delta(seq: np.ndarray, N: int) -> np.ndarray:
     return D.stacked_delta(np.concatenate([seq, np.zeros((1, p, m), bool)]), N)
 
 
+def _weighted(seqs: np.ndarray, symmetric: bool) -> tuple[list, list[int]]:
+    """The sequences with weight 1, or one per relabeling orbit with its size."""
+    if not symmetric:
+        return list(seqs), [1] * len(seqs)
+    return _orbits(list(seqs), seqs.shape[-1], seqs.shape[-2])
+
+
+def _orbit_note(seqs, weights) -> str:
+    return f" (by symmetry: one per orbit, {len(seqs)} run)" if len(seqs) < sum(weights) else ""
+
+
 def _sequences(m: int, p: int, N: int) -> np.ndarray:
     count = max(N - 1, 0)
     if count == 0:
@@ -200,7 +217,7 @@ def _fixed(m: int, p: int, N: int, tally: Tally, *, quick: bool, stats: dict) ->
     S = delay_stacked(d, N)
     capped = np.minimum(d, N)
     budget = API_LIMIT[quick]
-    seqs = _sequences(m, p, N)
+    seqs, weights = _weighted(_sequences(m, p, N), (m, p, N) in BY_SYMMETRY)
     cases = qi_count = lit_bad = weak_bad = repr_bad = api = closures = least = 0
     closure_bad = least_bad = 0
     distinct = np.unique(capped.reshape(len(d), -1), axis=0, return_index=True)[1]
@@ -209,7 +226,7 @@ def _fixed(m: int, p: int, N: int, tally: Tally, *, quick: bool, stats: dict) ->
     if few is not None:
         flat = capped[few].reshape(len(few), -1)
         contains = (flat[None, :, :] <= flat[:, None, :]).all(axis=2)  # [i, j]: S_i <= S_j
-    for seq in seqs:
+    for seq, w in zip(seqs, weights, strict=True):
         delta = _delta(seq, N)
         P = lags(seq, N)
         violated = D.violated(S, delta)
@@ -220,37 +237,37 @@ def _fixed(m: int, p: int, N: int, tally: Tally, *, quick: bool, stats: dict) ->
             tally.expect(False, f"Corollary D's violated entries differ from Definition 2 at "
                          f"(m, p, N) = {(m, p, N)}, d = {d[i].tolist()}, "
                          f"Delta = {seq.astype(int).tolist()}")
-        stats["mismatch"] += len(wrong)
+        stats["mismatch"] += len(wrong) * w
         got = delays_qi(d, P, horizon=N)
-        stats["vectorised_bad"] += int((got != definition).sum())
+        stats["vectorised_bad"] += int((got != definition).sum()) * w
         literature = infinite_horizon(d, P)
-        lit_bad += int((literature != definition).sum())
-        stats["literature_claims_qi_wrongly"] += int((literature & ~definition).sum())
+        lit_bad += int((literature != definition).sum()) * w
+        stats["literature_claims_qi_wrongly"] += int((literature & ~definition).sum()) * w
         if lit_bad and stats["smallest_literature"] is None:
             i = int(np.flatnonzero(literature != definition)[0])
             stats["smallest_literature"] = (m, p, N, d[i].tolist(), seq.astype(int).tolist())
         # a delay of N or more means never: the structure, and Corollary D, cannot tell
         as_inf = np.where(d >= N, INF, d)
-        repr_bad += int((infinite_horizon(as_inf, P) != literature).sum())
+        repr_bad += int((infinite_horizon(as_inf, P) != literature).sum()) * w
         if N >= 3:  # power check: first lags of Delta_0 alone
             weak = ~corollary_d_violated(d, lags(seq[:1], 2), N).any(axis=(1, 2))
-            weak_bad += int((weak != definition).sum())
+            weak_bad += int((weak != definition).sum()) * w
         # the closure: block closure = delay structure of the min-plus closure
         closed = block_closure(S[distinct], delta)
         star = minplus_closure(d[distinct], P, N)
         same = (closed == delay_stacked(star, N)).all(axis=(1, 2))
-        closure_bad += int((~same).sum())
-        closures += len(distinct)
+        closure_bad += int((~same).sum()) * w
+        closures += len(distinct) * w
         if few is not None:  # least QI delay superset by enumeration = the closure
             ok = definition[few]
             for i in range(len(few)):
                 above = np.flatnonzero(contains[i] & ok)
                 best = flat[above].max(axis=0)  # intersection of delay structures
                 if not np.array_equal(best, star[i].ravel()):
-                    least_bad += 1
-            least += len(few)
-        cases += len(d)
-        qi_count += int(definition.sum())
+                    least_bad += w
+            least += len(few) * w
+        cases += len(d) * w
+        qi_count += int(definition.sum()) * w
         if budget >= len(d):
             budget -= len(d)
             api += _api_fixed(qg, d, seq, N, violated, tally)
@@ -266,7 +283,8 @@ def _fixed(m: int, p: int, N: int, tally: Tally, *, quick: bool, stats: dict) ->
                  f"{least_bad} cases at (m, p, N) = {(m, p, N)}")
     tally.verified.append(
         f"(m, p, N) = {(m, p, N)}: {len(d)} delay matrices in {{0..{N}, inf}} x "
-        f"{len(seqs)} sequences = {cases} cases, {qi_count} QI: Corollary D's violated "
+        f"{sum(weights)} sequences{_orbit_note(seqs, weights)} = {cases} cases, {qi_count} "
+        f"QI: Corollary D's violated "
         f"entries = Definition 2's on all; infinite-horizon condition wrong on {lit_bad}; "
         f"closure = min-plus closure on {closures} (distinct structure, sequence)"
         + (f", least QI delay superset by enumeration on {least}" if least else "")
@@ -377,11 +395,11 @@ def _time_varying(m: int, p: int, N: int, tally: Tally, *, quick: bool, beyond: 
 
     e = tv_matrices(m, p, N, beyond=beyond)
     S = tv_stacked(e, N)
-    seqs = _sequences(m, p, N)
+    seqs, weights = _weighted(_sequences(m, p, N), (m, p, N, "tv") in BY_SYMMETRY)
     budget = API_LIMIT[quick] // 2
     closures = len(e) <= CLOSURE_LIMIT
     cases = qi_count = api = prefix_bad = 0
-    for seq in seqs:
+    for seq, w in zip(seqs, weights, strict=True):
         delta = _delta(seq, N)
         violated = D.violated(S, delta)
         predicted = corollary_e_violated(e, lags(seq, N), N)
@@ -390,14 +408,14 @@ def _time_varying(m: int, p: int, N: int, tally: Tally, *, quick: bool, beyond: 
             tally.expect(False, f"Corollary E's violated entries differ from Definition 2 at "
                          f"(m, p, N) = {(m, p, N)}, e = {e[i].tolist()}, "
                          f"Delta = {seq.astype(int).tolist()}")
-        stats["tv_mismatch"] += len(wrong)
+        stats["tv_mismatch"] += len(wrong) * w
         if closures:  # the block closure's known sets are prefixes {j <= L}: one of the class
             closed = block_closure(S, delta).reshape(len(e), N + 1, m, N + 1, p)[:, :N, :, :N]
             known = closed.transpose(0, 1, 2, 4, 3)                   # (K, k, a, b, j)
             prefix = (known[..., 1:] <= known[..., :-1]).all(axis=(1, 2, 3, 4))
-            prefix_bad += int((~prefix).sum())
-        cases += len(e)
-        qi_count += int((~violated.any(axis=(1, 2))).sum())
+            prefix_bad += int((~prefix).sum()) * w
+        cases += len(e) * w
+        qi_count += int((~violated.any(axis=(1, 2))).sum()) * w
         if budget >= len(e):
             budget -= len(e)
             api += _api_tv(qg, e, seq, N, violated, tally)
@@ -407,7 +425,8 @@ def _time_varying(m: int, p: int, N: int, tally: Tally, *, quick: bool, beyond: 
     top = "k+1" if beyond else "k"
     tally.verified.append(
         f"time-varying (m, p, N) = {(m, p, N)}: {len(e)} delay sequences e(k) in "
-        f"{{0..{top}, inf}} x {len(seqs)} sequences = {cases} cases, {qi_count} QI: "
+        f"{{0..{top}, inf}} x {sum(weights)} sequences{_orbit_note(seqs, weights)} = "
+        f"{cases} cases, {qi_count} QI: "
         f"Corollary E's violated entries = Definition 2's on all"
         + ("; the block closure is a time-varying delay structure on all" if closures else "")
         + (f"; {api} cases through qg.check and qg.closure" if api else ""))

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import binary
 from .errors import InvalidInputError
+from .limits import MAX_HORIZON
 from .plant import NUMERIC_RTOL
 from .report import Violation
 from .structure import InformationStructure
@@ -713,8 +714,8 @@ def delays_qi(delays, first_lags, *, horizon: int) -> np.ndarray:
     Raises
     ------
     InvalidInputError
-        For a wrong shape, or a delay or lag that is NaN, negative or not integral
-        (naming the first such entry).
+        For a wrong shape, a horizon above :data:`qigraph.limits.MAX_HORIZON`, or a delay
+        or lag that is NaN, negative or not integral (naming the first such entry).
 
     Examples
     --------
@@ -729,6 +730,8 @@ def delays_qi(delays, first_lags, *, horizon: int) -> np.ndarray:
     array([ True,  True,  True,  True])
     """
     N = _horizon(horizon)
+    if N > MAX_HORIZON:
+        raise InvalidInputError("horizon", expected=f"at most {MAX_HORIZON}", found=str(N))
     arr = np.asarray(delays)
     if arr.ndim != 3 or 0 in arr.shape[1:] or not _real_dtype(arr):
         raise InvalidInputError("delays", expected="a numeric array of shape (K, m, p)",

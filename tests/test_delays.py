@@ -216,7 +216,7 @@ def test_delays_qi_agrees_with_theorem_1_on_a_family(plant, N, seed):
 
 
 def test_delays_qi_chunks_and_integer_input():
-    """More than one chunk, ints as well as floats, a huge horizon (int64 sums)."""
+    """More than one chunk, ints as well as floats, the longest horizon accepted."""
     plant = qg.Plant([[0]], [[1, 0]], [[0], [1]])
     rng = np.random.default_rng(7)
     family = rng.integers(0, 5, size=(2 * DELAYS_QI_CHUNK + 3, 2, 2))
@@ -227,9 +227,11 @@ def test_delays_qi_chunks_and_integer_input():
     for key, verdict in list(distinct.items())[:40]:
         d = np.array(key).reshape(2, 2)
         assert verdict == qg.check(plant, qg.delays(d, horizon=4), method="theorem").qi
-    huge = 2 ** 40
+    huge = qg.limits.MAX_HORIZON  # int32 sums
     assert delays_qi(np.array([[[0, math.inf], [huge - 1, 1]]]), lags, horizon=huge).tolist() \
         == [False]
+    with pytest.raises(qg.InvalidInputError, match="horizon: expected at most"):
+        delays_qi(np.zeros((1, 2, 2)), lags, horizon=huge + 1)
     assert delays_qi(np.zeros((0, 2, 2)), lags, horizon=4).shape == (0,)
 
 
