@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import binary
-from .classes import REDUCED_TESTS
+from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
 from .limits import MAX_SAMPLES, check_count
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
@@ -554,6 +554,8 @@ def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
             + ", ".join(REDUCED_TESTS) + ")",
             found=f"class {structure.kind!r}; use method 'theorem' or 'auto'")
     count, violations = test(structure, deltas, n=plant.n)
+    if isinstance(violations, EntryViolations):  # one per violated entry, in order, on demand
+        return count, len(violations), list(violations[:limit])
     found: Found = {}
     for v in violations:
         found.setdefault(v.entry, v)
