@@ -8,6 +8,10 @@ import importlib
 import os
 import sys
 
+from docutils import nodes
+from docutils.parsers.rst import Directive
+from docutils.statemachine import StringList
+
 sys.path.insert(0, os.path.abspath(".."))
 
 import qigraph  # noqa: E402
@@ -82,7 +86,34 @@ def _public_reference(app, env, node, contnode):
                                               node["reftype"], target, node, contnode)
 
 
+def class_table_lines() -> list[str]:
+    """The table of the registered structure classes, as reST, from the registry itself
+    (:mod:`qigraph.classes.registry`): type, fields, S_{k,j}, reduced test."""
+    from qigraph.classes import classes
+
+    lines = [".. list-table::", "   :header-rows: 1", "   :widths: 18 38 30 14", "",
+             "   * - ``type``", "     - fields", r"     - :math:`S_{k,j}`, :math:`j \le k`",
+             "     - reduced test"]
+    for name, spec in classes().items():
+        fields = "; ".join(f.doc or f"``{f.name}``" for f in spec.fields or ()) or \
+            "any keys, passed to the builder"
+        lines += [f"   * - ``{name}``", f"     - {fields}", f"     - {spec.summary or '-'}",
+                  f"     - {spec.test_name or 'none'}"]
+    return lines
+
+
+class ClassesTable(Directive):
+    """``.. qigraph-classes-table::``: the registered structure classes."""
+
+    def run(self):
+        node = nodes.container()
+        self.state.nested_parse(StringList(class_table_lines(), source="qigraph.classes"),
+                                self.content_offset, node)
+        return node.children
+
+
 def setup(app):
+    app.add_directive("qigraph-classes-table", ClassesTable)
     for sub in SUBMODULES:
         importlib.import_module(f"qigraph.{sub}")
     app.connect("autodoc-process-docstring", _constant_docstring)

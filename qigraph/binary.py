@@ -249,6 +249,21 @@ class Packed:
         """Column ``j`` as a bool vector."""
         return ((self.words[:, j // 64] >> np.uint64(j % 64)) & np.uint64(1)).astype(bool)
 
+    def prefix(self, columns: int) -> Packed:
+        """The first ``columns`` columns, as a new C-contiguous packed matrix.
+
+        Examples
+        --------
+        >>> Packed.of(np.array([[1, 1, 1]], bool)).prefix(2).unpack().tolist()
+        [[True, True]]
+        """
+        if not 0 <= columns <= self.columns:
+            raise ValueError(f"prefix: {columns} columns of {self.columns}")
+        words = np.array(self.words[:, :-(-columns // 64)], order="C")
+        if columns % 64:
+            words[:, -1] &= np.uint64((1 << (columns % 64)) - 1)
+        return Packed(words, columns)
+
     def excess(self, other: Packed) -> Packed:
         """``self & ~other``: the entries where ``self`` exceeds ``other`` (see :func:`excess`)."""
         return Packed(self.words & ~other.words, self.columns)

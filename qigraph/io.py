@@ -11,7 +11,6 @@ integer literals only: ``horizon = 2.0`` and ``S = [[1.0]]`` are refused.  See `
 from __future__ import annotations
 
 import json
-import math
 import os
 import re
 import secrets
@@ -19,9 +18,6 @@ import sys
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
-from . import classes
 from .errors import InvalidInputError, require_keys, require_table
 from .limits import check_horizon, check_stacked, read_text
 from .output import write_output
@@ -30,17 +26,6 @@ from .rational import FloatText, show
 from .structure import InformationStructure
 
 __all__ = ["Problem", "load", "loads", "dump", "dumps", "format_of", "toml_loads"]
-
-STRUCTURE_TYPES = {
-    "blocks": ("blocks",),
-    "sensing": ("S",),
-    "sensing-communication": ("S", "Z"),
-    "delays": ("delays",),
-    "time-varying-delays": ("delays",),
-    "events": ("measure", "receive", "forget"),
-}
-"""Each structure type and its fields (besides ``type`` and ``horizon``)."""
-
 
 class Problem:
     """A plant with an information structure, as in a problem file.
@@ -402,140 +387,30 @@ def _problem(tree: dict) -> Problem:
 
 
 def _structure(tree: dict, plant: Plant) -> InformationStructure:
-    kind = tree.get("type")
-    if not isinstance(kind, str) or kind not in STRUCTURE_TYPES:
-        raise InvalidInputError("structure.type", expected="one of " + ", ".join(STRUCTURE_TYPES),
-                                found=show(kind) if kind is not None else "no type")
-    fields = STRUCTURE_TYPES[kind]
-    if kind == "events":
-        require_keys(tree, "structure", required=("type", "horizon"), optional=fields)
-    else:
-        require_keys(tree, "structure", required=("type", "horizon", *fields), optional=())
+    """The ``[structure]`` table, read by its class in the registry
+    (:mod:`qigraph.classes.registry`)."""
+    from .classes import get_class
+
+    spec = get_class(tree.get("type"), key="structure.type")
     m, p = plant.m, plant.p
+    if "horizon" not in tree:
+        raise InvalidInputError("structure.horizon", expected="a value",
+                                found="nothing (missing)")
     N = check_horizon(tree["horizon"], key="structure.horizon")
     check_stacked(inputs=m, outputs=p, horizon=N, key="structure.horizon")
-    shape = f"shape ({m}, {p}) (inputs x outputs of the plant)"
     try:
-        if kind == "blocks":
-            return InformationStructure.from_blocks(_blocks(tree["blocks"], m=m, p=p, N=N),
-                                                    horizon=N, inputs=m, outputs=p)
-        if kind in ("sensing", "sensing-communication"):
-            S = _binary(tree["S"], "S", shape=(m, p), expected=shape)
-            if kind == "sensing":
-                return classes.sensing(S, horizon=N)
-            Z = _binary(tree["Z"], "Z", shape=(m, m),
-                        expected=f"shape ({m}, {m}) (inputs x inputs)")
-            return classes.sensing_communication(S, Z, horizon=N)
-        if kind == "events":
-            for name in fields:
-                if not isinstance(tree.get(name, []), list):
-                    raise InvalidInputError(name, expected="an array of events",
-                                            found=type(tree[name]).__name__)
-            return classes.events(horizon=N, inputs=m, outputs=p,
-                                  **{name: tree.get(name, []) for name in fields})
-        if kind == "delays":
-            _check_delay_shape(tree["delays"], "delays", m=m, p=p)
-            return classes.delays(tree["delays"], horizon=N)
-        mats = tree["delays"]
-        if isinstance(mats, list) and len(mats) == N:
-            for k, e in enumerate(mats):
-                _check_delay_shape(e, f"delays[{k}]", m=m, p=p)
-        return classes.time_varying_delays(mats, horizon=N)
+        return spec.read(tree, horizon=N, inputs=m, outputs=p)
     except InvalidInputError as exc:
         raise exc.within(prefix="structure") from None
 
 
-def _blocks(items, *, m: int, p: int, N: int) -> dict:
-    if not isinstance(items, list):
-        raise InvalidInputError("blocks", expected="an array of tables {k, j, S}",
-                                found=type(items).__name__)
-    out = {}
-    for i, item in enumerate(items):
-        key = f"blocks[{i}]"
-        item = require_table(item, key)
-        require_keys(item, key, required=("k", "j", "S"), optional=())
-        k, j = item["k"], item["j"]
-        for name, value in (("k", k), ("j", j)):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidInputError(f"{key}.{name}", expected="an integer", found=show(value))
-        if j > k:
-            raise InvalidInputError(f"{key}", expected="j <= k (causality)",
-                                    found=f"k = {show(k)}, j = {show(j)}")
-        if not (0 <= j and k <= N - 1):
-            raise InvalidInputError(f"{key}", expected=f"0 <= j <= k <= {N - 1} (horizon {N})",
-                                    found=f"k = {show(k)}, j = {show(j)}")
-        if (k, j) in out:
-            raise InvalidInputError(f"{key}", expected="each block (k, j) listed once",
-                                    found=f"block ({k}, {j}) again")
-        out[(k, j)] = _binary(item["S"], f"{key}.S", shape=(m, p),
-                              expected=f"shape ({m}, {p}) (inputs x outputs of the plant)")
-    return out
-
-
-def _binary(value, key: str, *, shape: tuple[int, int], expected: str) -> np.ndarray:
-    if not isinstance(value, list) or any(not isinstance(r, list) for r in value):
-        raise InvalidInputError(key, expected="a matrix (an array of rows)",
-                                found=type(value).__name__)
-    found_shape = (len(value), len(value[0]) if value else 0)
-    if found_shape != shape or any(len(r) != shape[1] for r in value):
-        lengths = [len(r) for r in value]
-        raise InvalidInputError(key, expected=expected,
-                                found=f"shape {found_shape}" if len(set(lengths)) <= 1
-                                else f"rows of lengths {lengths}")
-    if {type(x) for row in value for x in row} <= {int}:  # the usual file: one fast pass
-        try:
-            array = np.array(value, dtype=np.int64).reshape(shape)
-        except OverflowError:  # an integer beyond int64: certainly not 0 or 1, said below
-            array = None
-        if array is not None and ((array == 0) | (array == 1)).all():
-            return array == 1
-    for i, row in enumerate(value):
-        for j, x in enumerate(row):
-            if isinstance(x, bool) or x not in (0, 1) or isinstance(x, float):
-                raise InvalidInputError(f"{key}[{i}][{j}]", expected="0 or 1", found=show(x))
-    return np.array(value, dtype=int) == 1
-
-
-def _check_delay_shape(value, key: str, *, m: int, p: int) -> None:
-    if isinstance(value, list) and all(isinstance(r, list) for r in value):
-        if len(value) != m or any(len(r) != p for r in value):
-            raise InvalidInputError(
-                key, expected=f"shape ({m}, {p}) (inputs x outputs of the plant)",
-                found=f"{len(value)} rows of lengths {[len(r) for r in value]}")
-
-
-
-
-
-
 # -- writing -----------------------------------------------------------------------------
 
-def _int_rows(M: np.ndarray) -> list[list[int]]:
-    return np.asarray(M, dtype=int).tolist()
+def _structure_tree(structure: InformationStructure) -> dict:
+    """The ``[structure]`` table of ``structure``, written by its class."""
+    from .classes import get_class
 
-
-def _delay_rows(M: np.ndarray) -> list[list]:
-    return [["inf" if math.isinf(x) else int(x) for x in row] for row in M]
-
-
-def _structure_tree(st: InformationStructure) -> dict:
-    tree: dict = {"type": st.kind, "horizon": st.horizon}
-    par = st.parameters
-    if st.kind == "sensing":
-        tree["S"] = _int_rows(par["S"])
-    elif st.kind == "sensing-communication":
-        tree["S"], tree["Z"] = _int_rows(par["S"]), _int_rows(par["Z"])
-    elif st.kind == "delays":
-        tree["delays"] = _delay_rows(par["delays"])
-    elif st.kind == "time-varying-delays":
-        tree["delays"] = [_delay_rows(e) for e in par["delays"]]
-    elif st.kind == "events":
-        tree.update({name: [list(e) for e in par[name]] for name in STRUCTURE_TYPES["events"]})
-    else:
-        tree["type"] = "blocks"
-        tree["blocks"] = [{"k": k, "j": j, "S": _int_rows(block)}
-                          for (k, j), block in st.nonzero_blocks().items()]
-    return tree
+    return get_class(structure.kind).write(structure)
 
 
 def _toml(tree: dict) -> str:

@@ -368,15 +368,18 @@ def _product_table(structure: InformationStructure, deltas, *, limit: int | None
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     if N < 2:
         return 0, _NO_ENTRIES
-    S = structure.stacked()
+    S = structure.packed()
     # Only the causal parts take part, packed: phi = bold Delta bold S, block rows
-    # h = 1..N-1 over inner blocks l = 0..N-2; Phi = bold S phi, block rows k = 1..N-1
-    # over inner blocks h = 1..N-1; then Phi <= S on those rows.
+    # h = 1..N-1 over inner blocks l = 0..N-2, with a zero block row h = 0 in front;
+    # Phi = bold S phi, block rows k = 1..N-1 over inner blocks h = 0..N-1; then
+    # Phi <= S on those rows.  Every operand is a prefix of the packed S's columns.
     Delta = _packed_delta(deltas, N=N, m=m, p=p)
-    inner = binary.Packed.of(S[:(N - 1) * m, :N * p])
+    inner = S.row_range(0, (N - 1) * m).prefix(N * p)
     phi = binary.or_product(Delta, inner)
-    left = binary.Packed.of(S[m:N * m, p:N * p])
-    excess = binary.or_product(left, phi).excess(binary.Packed.of(S[m:N * m, :N * p]))
+    phi = binary.Packed(np.concatenate([np.zeros((p, phi.words.shape[1]), np.uint64),
+                                        phi.words]), phi.columns)
+    left = S.row_range(m, N * m).prefix(N * p)
+    excess = binary.or_product(left, phi).excess(left)
     per_k = np.bitwise_count(excess.words).reshape(N - 1, -1).sum(axis=1)
     violated = int(per_k.sum())
     if not violated or limit == 0:
@@ -401,7 +404,6 @@ def _product_table(structure: InformationStructure, deltas, *, limit: int | None
         col = at[j * p + b]
         i = _first_common(left.words, (k - 1) * m + a, phi_cols, col, j * p // 64)
         h, c = np.divmod(i, p)
-        h += 1
         moved = _first_common(Delta.words, (h - 1) * p + c, S_cols, col, j * m // 64)
         l, d = np.divmod(moved, m)  # noqa: E741
         for t, column in enumerate((k, h, h - l - 1, j, a, c, d, b)):

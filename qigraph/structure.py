@@ -15,6 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from . import binary
 from .binary import as_binary
 from .errors import InvalidInputError
 from .limits import check_count, check_horizon, check_stacked
@@ -28,6 +29,11 @@ class InformationStructure:
     Build one with :meth:`from_blocks`, :meth:`from_stacked` or a class builder of
     :mod:`qigraph.classes` (which records the class and its parameters in
     :attr:`kind` and :attr:`parameters`, so the class's reduced test can be used).
+
+    The stacked matrix is kept bit-packed (:meth:`packed`, one bit an entry); a class
+    structure makes it only when something asks for it, so that a reduced test, which
+    works on the parameters, never needs it (a 1 x 1 sensing structure at
+    :math:`N = 10^4` is decided without its :math:`10^8` entries).
 
     Attributes
     ----------
@@ -49,11 +55,12 @@ class InformationStructure:
     ...                                      horizon=2, inputs=1, outputs=2)
     >>> S.block(1, 0).astype(int)
     array([[1, 1]])
-    >>> S.stacked().shape
-    (3, 6)
+    >>> S.stacked().shape, S.entries()
+    ((3, 6), 3)
     """
 
-    __slots__ = ("_stacked", "horizon", "inputs", "outputs", "kind", "parameters")
+    __slots__ = ("_packed", "_make", "_bool", "horizon", "inputs", "outputs", "kind",
+                 "parameters")
 
     def __init__(self, stacked: np.ndarray, *, horizon: int, inputs: int, outputs: int,
                  kind: str = "blocks", parameters: Mapping | None = None):
@@ -65,34 +72,32 @@ class InformationStructure:
             honest = rebuild(kind, parameters, horizon=int(horizon), inputs=int(inputs),
                              outputs=int(outputs))
             if (honest.inputs, honest.outputs) != (inputs, outputs) or not np.array_equal(
-                    honest._stacked, S):
+                    honest.stacked(), S):
                 raise InvalidInputError(
                     "parameters", expected=f"class data of kind {kind!r} that give the matrices",
                     found="parameters whose structure differs from the stacked S given")
             parameters = honest.parameters
-        self._set(S, horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
-                  parameters=parameters)
+        S.flags.writeable = False
+        self._set(horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
+                  parameters=parameters, packed=binary.Packed.of(S), stacked=S)
 
     @classmethod
-    def _of_class(cls, stacked: np.ndarray, *, horizon: int, inputs: int, outputs: int,
-                  kind: str, parameters: Mapping) -> InformationStructure:
-        """A structure built by a class builder from ``parameters`` (trusted: the builder
-        made ``stacked`` from them)."""
+    def _lazy(cls, make, *, horizon: int, inputs: int, outputs: int, kind: str,
+              parameters: Mapping) -> InformationStructure:
+        """A structure of class ``kind`` whose packed stacked matrix ``make()`` builds on
+        first use (trusted: a class builder made ``make`` from ``parameters``)."""
+        _check_sizes(horizon=horizon, inputs=inputs, outputs=outputs)
         out = cls.__new__(cls)
-        out._set(_validated(stacked, horizon=horizon, inputs=inputs, outputs=outputs),
-                 horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
-                 parameters=parameters)
+        out._set(horizon=int(horizon), inputs=int(inputs), outputs=int(outputs), kind=kind,
+                 parameters=parameters, make=make)
         return out
 
-    def _set(self, S: np.ndarray, *, horizon: int, inputs: int, outputs: int, kind: str,
-             parameters: Mapping | None) -> None:
-        S.flags.writeable = False
-        object.__setattr__(self, "_stacked", S)
-        object.__setattr__(self, "horizon", horizon)
-        object.__setattr__(self, "inputs", inputs)
-        object.__setattr__(self, "outputs", outputs)
-        object.__setattr__(self, "kind", kind)
-        object.__setattr__(self, "parameters", freeze(parameters or {}))
+    def _set(self, *, horizon: int, inputs: int, outputs: int, kind: str,
+             parameters: Mapping | None, packed=None, stacked=None, make=None) -> None:
+        for name, value in (("horizon", horizon), ("inputs", inputs), ("outputs", outputs),
+                            ("kind", kind), ("parameters", freeze(parameters or {})),
+                            ("_packed", packed), ("_bool", stacked), ("_make", make)):
+            object.__setattr__(self, name, value)
 
     def __setattr__(self, name, value):
         raise AttributeError(f"InformationStructure is immutable: cannot set {name!r}")
@@ -101,8 +106,11 @@ class InformationStructure:
         raise AttributeError(f"InformationStructure is immutable: cannot delete {name!r}")
 
     def __reduce__(self):
-        return (_restore, (self._stacked, self.horizon, self.inputs, self.outputs, self.kind,
-                           dict(self.parameters)))
+        if self.kind != "blocks":  # its parameters are enough, and small
+            return (_restore_class, (self.kind, dict(self.parameters), self.horizon,
+                                     self.inputs, self.outputs))
+        return (_restore_blocks, (self.packed().words, self.horizon, self.inputs,
+                                  self.outputs, dict(self.parameters)))
 
     @classmethod
     def from_blocks(cls, blocks: Mapping, *, horizon: int, inputs: int, outputs: int
@@ -147,31 +155,50 @@ class InformationStructure:
         """
         return cls(S, horizon=horizon, inputs=inputs, outputs=outputs)
 
+    def packed(self) -> binary.Packed:
+        r"""The stacked matrix :math:`\mathbf S` bit-packed by rows (:class:`qigraph.binary.Packed`,
+        read-only words), made once."""
+        if self._packed is None:
+            packed = self._make()
+            packed.words.flags.writeable = False
+            object.__setattr__(self, "_packed", packed)
+            object.__setattr__(self, "_make", None)
+        return self._packed
+
+    def stacked(self) -> np.ndarray:
+        r"""The read-only stacked matrix :math:`\mathbf S`, shape ``(m(N+1), p(N+1))``, as
+        booleans (made from :meth:`packed` once)."""
+        if self._bool is None:
+            S = self.packed().unpack()
+            S.flags.writeable = False
+            object.__setattr__(self, "_bool", S)
+        return self._bool
+
     def block(self, k: int, j: int) -> np.ndarray:
         """The read-only ``(m, p)`` block :math:`S_{k,j}`, for :math:`0 \\le k, j \\le N`."""
         N, m, p = self.horizon, self.inputs, self.outputs
         if not (0 <= k <= N and 0 <= j <= N):
             raise IndexError(f"block ({k}, {j}) is outside 0..{N}")
-        return self._stacked[k * m:(k + 1) * m, j * p:(j + 1) * p]
-
-    def stacked(self) -> np.ndarray:
-        r"""The read-only stacked matrix :math:`\mathbf S`, shape ``(m(N+1), p(N+1))``."""
-        return self._stacked
+        return self.stacked()[k * m:(k + 1) * m, j * p:(j + 1) * p]
 
     def blocks(self) -> np.ndarray:
         """All blocks as a read-only array ``B[k, j, a, b]`` of shape ``(N+1, N+1, m, p)``."""
         N, m, p = self.horizon, self.inputs, self.outputs
-        return self._stacked.reshape(N + 1, m, N + 1, p).transpose(0, 2, 1, 3)
+        return self.stacked().reshape(N + 1, m, N + 1, p).transpose(0, 2, 1, 3)
 
     def nonzero_blocks(self) -> dict[tuple[int, int], np.ndarray]:
         """``{(k, j): S_kj}`` for every block with at least one entry, in order."""
         B = self.blocks()
         return {(int(k), int(j)): B[k, j] for k, j in np.argwhere(B.any(axis=(2, 3)))}
 
+    def entries(self) -> int:
+        """The number of ones of :math:`\\mathbf S`: the facts the structure holds."""
+        return self.packed().count()
+
     def issubset(self, other: InformationStructure) -> bool:
         r"""Whether :math:`\mathbf S \le \mathbf S'` (same sizes required)."""
         self._same_shape(other)
-        return not (self._stacked & ~other._stacked).any()
+        return not (self.packed().words & ~other.packed().words).any()
 
     def _same_shape(self, other: InformationStructure) -> None:
         mine = (self.horizon, self.inputs, self.outputs)
@@ -183,17 +210,19 @@ class InformationStructure:
     def __eq__(self, other) -> bool:
         if not isinstance(other, InformationStructure):
             return NotImplemented
-        return (self.horizon, self.inputs, self.outputs) == (
-            other.horizon, other.inputs, other.outputs) and np.array_equal(
-            self._stacked, other._stacked)
+        if (self.horizon, self.inputs, self.outputs) != (other.horizon, other.inputs,
+                                                        other.outputs):
+            return False
+        if self.kind == other.kind != "blocks" and _same(self.parameters, other.parameters):
+            return True  # one class, the same parameters: the same matrices
+        return np.array_equal(self.packed().words, other.packed().words)
 
     def __hash__(self) -> int:
-        return hash((self.horizon, self.inputs, self.outputs, self._stacked.tobytes()))
+        return hash((self.horizon, self.inputs, self.outputs, self.packed().words.tobytes()))
 
     def __repr__(self) -> str:
         return (f"InformationStructure(kind={self.kind!r}, horizon={self.horizon}, "
-                f"inputs={self.inputs}, outputs={self.outputs}, "
-                f"entries={int(self._stacked.sum())})")
+                f"inputs={self.inputs}, outputs={self.outputs}, entries={self.entries()})")
 
 
 def _check_sizes(*, horizon, inputs, outputs) -> None:
@@ -244,9 +273,29 @@ def freeze(value):
     return value
 
 
-def _restore(stacked, horizon, inputs, outputs, kind, parameters):
-    return InformationStructure._of_class(stacked, horizon=horizon, inputs=inputs,
-                                          outputs=outputs, kind=kind, parameters=parameters)
+def _same(a, b) -> bool:
+    """Whether two frozen class-parameter values are equal (arrays by value)."""
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape \
+            and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return type(a) is type(b) and a == b
+
+
+def _restore_class(kind, parameters, horizon, inputs, outputs):
+    from .classes import rebuild
+
+    return rebuild(kind, parameters, horizon=horizon, inputs=inputs, outputs=outputs)
+
+
+def _restore_blocks(words, horizon, inputs, outputs, parameters):
+    out = InformationStructure.__new__(InformationStructure)
+    out._set(horizon=horizon, inputs=inputs, outputs=outputs, kind="blocks",
+             parameters=parameters, packed=binary.Packed(words, outputs * (horizon + 1)))
+    return out
 
 
 def _block_index(key, *, horizon: int) -> tuple[int, int]:
