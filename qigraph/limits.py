@@ -21,8 +21,8 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 
-__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "read_bounded",
-           "read_text"]
+__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "MAX_SAMPLES",
+           "read_bounded", "read_text"]
 
 MAX_INPUT_BYTES = 512 * 2 ** 20
 """The largest problem or certificate file read, in bytes (512 MiB).  A stream such as
@@ -36,6 +36,11 @@ MAX_HORIZON = 10 ** 6
 MAX_STACKED_ENTRIES = 2 ** 36
 r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S` (8 GiB
 of bits): a structure beyond it is refused before anything is allocated."""
+
+MAX_SAMPLES = 10 ** 7
+"""The most disturbance sequences ``qigraph solve`` simulates (``--samples``).  They are
+drawn and simulated 4,096 at a time, so memory stays bounded (a few MB at n = 10,
+N = 40); the cap bounds the time (about a minute per million sequences at that size)."""
 
 _CHUNK = 1 << 20
 

@@ -11,7 +11,8 @@ import qigraph
 MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rational", "report",
            "structure", "cli", "cli.check", "synthesis", "synthesis.control",
            "synthesis.stacked", "synthesis.disturbance", "synthesis.problem", "synthesis.maps",
-           "synthesis.simulate", "synthesis.plot", "cli.solve",
+           "synthesis.simulate", "synthesis.formulation", "synthesis.invariance",
+           "synthesis.export", "synthesis.text", "plot", "cli.solve",
            "certificates", "verifier", "nearest", "explain", "cli.certify", "cli.verify",
            "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic"]
 

@@ -256,8 +256,8 @@ def test_not_qi_is_refused_with_the_violation():
 def test_closure_is_a_lower_bound_and_subset_a_feasible_structured_controller():
     problem = qg.load(NOT_QI)
     low = solve(problem, relax="closure", samples=100, rng=0)
-    feasible = solve(problem, relax="subset", samples=100, rng=0)
-    assert low.relaxation == "closure" and feasible.relaxation == "subset"
+    feasible = solve(problem, restrict="subset", samples=100, rng=0)
+    assert low.relaxation == "closure" and feasible.restriction == "subset"
     assert low.cost <= feasible.cost + 1e-6
     S = problem.structure.stacked()
     assert (low.structure.stacked() >= S).all() and (feasible.structure.stacked() <= S).all()

@@ -1,9 +1,12 @@
 """``qigraph solve FILE``: solve Problem 2 and map it back to the structured controller
 (L, g).
 
-Exits 0 when solved, 1 when refused (the structure is not QI and no ``--relax closure``
-or ``--restrict subset`` was given; or the problem is infeasible or the solver failed),
-2 on bad input (including a file without ``[control]``).
+Exits 0 when solved and verified (status optimal, every constraint holding in the
+simulated closed loop, L in its structure); 1 when refused (the structure is not QI and
+no ``--relax``, ``--restrict`` or ``--bracket`` was given), infeasible, stopped by the
+solver or the time limit, inaccurate, or when a check fails; 2 on bad input (including
+a file without ``[control]``).  Output paths (``--plot``, ``--out``) are checked before
+the solve and written atomically.
 """
 
 from __future__ import annotations
@@ -14,16 +17,11 @@ import json
 import os
 import sys
 
-import numpy as np
-
 from ..errors import InvalidInputError
-from ..report import plural
-from . import EXIT_NO, EXIT_OK, positive, report_error
+from ..limits import MAX_SAMPLES
+from . import EXIT_NO, EXIT_OK, report_error
 
 __all__ = ["add_parser"]
-
-SHOW_BLOCKS = 12
-"""The text report prints at most this many nonzero blocks L_{k,j} (JSON has all of L)."""
 
 
 def add_parser(sub) -> None:
@@ -31,24 +29,40 @@ def add_parser(sub) -> None:
     solve = sub.add_parser(
         "solve", help="solve Problem 2 (robust synthesis) and map it back to (L, g)",
         description="Solve the paper's Problem 2 for a problem file with a [control] section "
-                    "and print the structured controller u = L y + g. Exit 0 if solved, 1 if "
-                    "refused (not QI, infeasible), 2 on bad input.")
+                    "and print the structured controller u = L y + g. Exit 0 if solved and "
+                    "verified, 1 if refused (not QI, infeasible, inaccurate, time limit, a "
+                    "check failed), 2 on bad input.")
     solve.add_argument("file", metavar="FILE", help="a problem file (TOML or JSON) with [control]")
-    solve.add_argument("--format", default="text", choices=["text", "json"])
-    solve.add_argument("--plot", metavar="FILE", help="write the state and input tubes (PNG, "
-                       "PDF, SVG: by the suffix)")
+    solve.add_argument("--format", default="text", choices=["text", "json"],
+                       help="the report: text (default) or one JSON object")
+    solve.add_argument("--plot", metavar="FILE", help="write the state and input tubes "
+                       "(.png, .pdf or .svg)")
+    solve.add_argument("--out", metavar="FILE", help="write the controller's per-time gains "
+                       "L[k, j], g[k] (.npz for numpy, .mat for MATLAB)")
     solve.add_argument("--solver", default="CLARABEL", metavar="NAME",
                        help="a cvxpy solver (default CLARABEL)")
+    solve.add_argument("--solver-option", action="append", default=[], metavar="KEY=VALUE",
+                       type=_option, help="passed to the solver (repeatable; VALUE is read as "
+                       "an integer, a number, true/false, or else text)")
+    solve.add_argument("--time-limit", type=_seconds, metavar="SECONDS",
+                       help="stop the solver after this many seconds (reported as such)")
+    solve.add_argument("--verbose", action="store_true", help="print the solver's log (on "
+                       "standard error)")
+    solve.add_argument("--quiet", action="store_true", help="no progress bar")
     how = solve.add_mutually_exclusive_group()
     how.add_argument("--relax", choices=["closure"],
                      help="for a structure that is not QI: solve in its QI closure (a lower "
                           "bound on the cost)")
-    how.add_argument("--restrict", choices=["subset"],
+    how.add_argument("--restrict", choices=["subset", "sparsity-invariance"],
                      help="for a structure that is not QI: solve in a maximal QI "
-                          "sub-structure (a feasible structured controller)")
-    solve.add_argument("--samples", type=positive, default=1000, metavar="N",
-                       help="disturbance sequences simulated in closed loop (default 1000), "
-                            "besides every vertex when there are few")
+                          "sub-structure, or in the sparsity-invariance restriction "
+                          "(a feasible structured controller)")
+    how.add_argument("--bracket", action="store_true",
+                     help="for a structure that is not QI: solve all three and print the "
+                          "bracket around its optimum")
+    solve.add_argument("--samples", type=_samples, default=1000, metavar="N",
+                       help="disturbance sequences simulated in closed loop (default 1000, at "
+                            f"most {MAX_SAMPLES}), besides every vertex when there are few")
     solve.add_argument("--seed", type=_seed, default=0,
                        help="seed of the sampling, an integer >= 0 (default 0)")
     solve.set_defaults(run=_solve)
@@ -56,42 +70,82 @@ def add_parser(sub) -> None:
 
 def _solve(args: argparse.Namespace) -> int:
     from ..io import load
+    from ..output import check_output, write_output
+    from ..progress import wanted
     from ..synthesis import NotQIError, solve
 
     path = args.file
     try:
+        if args.plot:
+            from ..plot import figure_suffix
+
+            figure_suffix(args.plot)
+            check_output(args.plot, option="--plot", inputs=[path])
+        if args.out:
+            from ..synthesis.export import export_suffix
+
+            export_suffix(args.out)
+            check_output(args.out, option="--out", inputs=[path])
         problem = load(path)
         if problem.control is None:
             raise InvalidInputError("control", expected="a [control] section (x0, constraints, "
                                     "disturbance) for qigraph solve", found="nothing (missing)",
                                     source=path)
+        options = dict(solver=args.solver, samples=args.samples, rng=args.seed,
+                       time_limit=args.time_limit, solver_options=dict(args.solver_option),
+                       verbose=args.verbose, progress=wanted(quiet=args.quiet))
         with _solver_output_to_stderr():
-            result = solve(problem, solver=args.solver, relax=args.relax or args.restrict,
-                           samples=args.samples, rng=args.seed)
+            if args.bracket:
+                from ..synthesis.bracket import bracket
+
+                outcome = bracket(problem, **options)
+            else:
+                outcome = solve(problem, relax=args.relax, restrict=args.restrict, **options)
     except NotQIError as exc:
         if args.format == "json":
             print(json.dumps({"file": path, "status": "not_qi", **exc.report.to_dict()}))
         else:
             print(f"{path}: refused: {exc}")
-            print("  use --relax closure (a lower bound) or --restrict subset (a feasible "
-                  "controller in a QI sub-structure)")
+            print("  use --relax closure (a lower bound), --restrict subset or --restrict "
+                  "sparsity-invariance (feasible controllers in the structure), or --bracket "
+                  "(all three)")
         return EXIT_NO
     except InvalidInputError as exc:
         return report_error(exc, path=path)
-    if args.plot and result.solved:
-        from ..synthesis.plot import plot_tubes
-
-        try:
-            plot_tubes(problem, result, path=args.plot, samples=args.samples, rng=args.seed)
-        except InvalidInputError as exc:
-            return report_error(exc, path=path)
-    if args.format == "json":
-        print(json.dumps({"file": path, **result.to_dict()}))
+    if args.bracket:
+        results = list(outcome.results.values())
+        main = outcome.results.get("plain") or min(
+            (r for r in results[1:] if r.verified), key=lambda r: r.cost, default=results[1])
+        ok = all(r.verified for r in results)
     else:
-        print(_text(path, problem, result))
-    if args.plot and not result.solved:
-        print(f"  no plot written: no controller ({result.status})")
-    return EXIT_OK if result.solved else EXIT_NO
+        main, ok = outcome, outcome.verified
+    written = []
+    try:
+        if args.plot and main.solved:
+            from ..plot import tubes, write_figure
+
+            write_figure(tubes(main, samples=max(args.samples, 1), rng=args.seed, source=path),
+                         args.plot, inputs=[path])
+            written.append(f"  wrote {args.plot}: the closed-loop tubes")
+        if args.out and main.solved:
+            from ..synthesis.export import controller_bytes, export_suffix
+
+            write_output(args.out, controller_bytes(main, suffix=export_suffix(args.out)),
+                         option="--out", inputs=[path])
+            written.append(f"  wrote {args.out}: the controller's gains"
+                           + ("" if main.verified else " (NOT verified: see above)"))
+    except InvalidInputError as exc:
+        return report_error(exc, path=path)
+    if args.format == "json":
+        print(json.dumps({"file": path, **outcome.to_dict()}))
+    else:
+        print(outcome.summary(source=path))
+        for line in written:
+            print(line)
+        for option, value in (("plot", args.plot), ("out", args.out)):
+            if value and not main.solved:
+                print(f"  no {option} written: no controller ({main.status})")
+    return EXIT_OK if ok else EXIT_NO
 
 
 def _seed(text: str) -> int:
@@ -103,6 +157,51 @@ def _seed(text: str) -> int:
     if value is None or value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {text!r}")
     return value
+
+
+def _samples(text: str) -> int:
+    """``argparse`` type: an integer from 0 to :data:`~qigraph.limits.MAX_SAMPLES`."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not 0 <= value <= MAX_SAMPLES:
+        shown = text if len(text) <= 30 else text[:27] + "..."
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {MAX_SAMPLES} "
+                                         f"(qigraph.limits.MAX_SAMPLES), found {shown!r}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    """``argparse`` type: a number of seconds > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = None
+    if value is None or not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, found {text!r}")
+    return value
+
+
+def _option(text: str) -> tuple[str, object]:
+    """``argparse`` type: ``KEY=VALUE``, the value an int, a float, a bool or text."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE with KEY an option name, "
+                                         f"found {text!r}")
+    raw = raw.strip()
+    value: object = raw
+    if raw.lower() in ("true", "false"):
+        value = raw.lower() == "true"
+    else:
+        for kind in (int, float):
+            try:
+                value = kind(raw)
+                break
+            except ValueError:
+                continue
+    return key, value
 
 
 @contextlib.contextmanager
@@ -125,65 +224,3 @@ def _solver_output_to_stderr():
         sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(saved)
-
-
-def _text(path: str, problem, result) -> str:
-    from ..synthesis import FEASIBILITY_TOL
-
-    N = result.structure.horizon
-    m, p = problem.plant.m, problem.plant.p
-    if not result.solved:
-        lines = [f"{path}: {result.status} (solver {result.solver}): no controller"]
-        if result.solver_message:
-            lines.append(f"  the solver says: {result.solver_message}")
-        if result.infeasible:
-            lines.append(f"  {plural(len(result.infeasible), 'constraint', 'constraints')} "
-                         "cannot hold for every disturbance (least total violation):")
-            lines += [f"    {r.label}: violated by {r.violation:.4g}" for r in result.infeasible]
-        return "\n".join(lines)
-    lines = [f"{path}: {result.status}, cost {result.cost:.6g}"]
-    S0, S = problem.structure.stacked(), result.structure.stacked()
-    if result.relaxation == "closure":
-        added = int((S & ~S0).sum())
-        lines.append(f"  NOT QI: solved in the QI closure ({plural(added, 'entry', 'entries')} "
-                     "added), so the cost is a LOWER BOUND and L may use information outside "
-                     "the structure")
-    elif result.relaxation == "subset":
-        removed = int((S0 & ~S).sum())
-        lines.append(f"  NOT QI: solved in a maximal QI sub-structure "
-                     f"({plural(removed, 'entry', 'entries')} removed): a feasible structured "
-                     "controller, possibly suboptimal")
-    else:
-        lines.append("  the structure is QI (exact arithmetic), so this is the global optimum "
-                     "over affine output feedback in the structure")
-    lines.append(f"  {result.variables} decision variables ({int(S.sum())} free entries of Q), "
-                 f"solver {result.solver}")
-    sl = result.slack
-    over = f"{plural(sl.samples, 'sampled sequence', 'sampled sequences')} (seed {sl.seed})"
-    if sl.vertices:
-        over += f" and all {sl.vertices} vertices of W^{N}"
-    holds = ("every constraint holds" if sl.worst >= -FEASIBILITY_TOL
-             else "a constraint is VIOLATED") + f" (tolerance {FEASIBILITY_TOL:g})"
-    lines.append(f"  worst slack: {result.margin:.3g} programmed, {sl.worst:.3g} in closed loop "
-                 f"over {over}: {holds}")
-    tol = f"tolerance {result.sparsity_tolerance:g} relative"
-    verdict = "ok" if result.sparsity_ok else "EXCEEDED"
-    name = {"closure": "the closure", "subset": "the sub-structure"}.get(result.relaxation, "S")
-    lines.append(f"  L in Sparse({name}): max |L| outside it before zeroing "
-                 f"{result.sparsity_residual:.3g} ({tol}): {verdict}")
-    blocks = [(k, j) for k in range(N) for j in range(k + 1)
-              if np.any(result.L[k * m:(k + 1) * m, j * p:(j + 1) * p])]
-    count = plural(len(blocks), "nonzero block", "nonzero blocks")
-    lines.append(f"  u_k = sum_j L_(k,j) y_j + g_k: {count}"
-                 + (f", the first {SHOW_BLOCKS}" if len(blocks) > SHOW_BLOCKS else ""))
-    for k, j in blocks[:SHOW_BLOCKS]:
-        block = result.L[k * m:(k + 1) * m, j * p:(j + 1) * p]
-        lines.append(f"    L_({k},{j}) = {_matrix(block)}")
-    for k in range(N):
-        lines.append(f"    g_{k} = {_matrix(result.g[k * m:(k + 1) * m][None, :])}")
-    return "\n".join(lines)
-
-
-def _matrix(M: np.ndarray) -> str:
-    rows = ["[" + ", ".join(f"{x:.4g}" if x else "0" for x in row) + "]" for row in M]
-    return rows[0] if len(rows) == 1 else "[" + ", ".join(rows) + "]"

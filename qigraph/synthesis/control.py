@@ -10,9 +10,11 @@ state, the polytopic constraints, the disturbance set and the cost (DESIGN.md,
     J = \sum_{k<N} \bar x_k^\top Q_x \bar x_k + \bar u_k^\top Q_u \bar u_k
         + \bar x_N^\top Q_N \bar x_N
 
-on the disturbance-free trajectory :math:`(\bar x, \bar u)`.  Everything is exact
-(Fractions); floats are formed only when the program is handed to cvxpy.  This module
-does not import cvxpy.
+on the disturbance-free trajectory :math:`(\bar x, \bar u)`; with a ``covariance``
+:math:`\Sigma` of the :math:`w_k` (i.i.d., mean zero), the objective is its
+expectation :math:`\mathbb E[J]` (:mod:`~qigraph.synthesis.formulation`).  Every number
+is exact (Fractions) and, being meant for the solver, within floating-point range: a
+number beyond it is refused when it is read.  This module does not import cvxpy.
 """
 
 from __future__ import annotations
@@ -25,7 +27,55 @@ import numpy as np
 from ..errors import InvalidInputError, require_keys, require_table
 from ..rational import as_fraction, format_rational
 
-__all__ = ["Control", "Disturbance", "DISTURBANCE_TYPES", "is_psd"]
+__all__ = ["Control", "Disturbance", "DISTURBANCE_TYPES", "is_psd", "box_constraints",
+           "FLOAT_RANGE"]
+
+FLOAT_RANGE = "a number within floating-point range (|x| <= 1.8e308) for the solver"
+"""What every number of ``[control]`` must be (the solver's arithmetic is floating point)."""
+
+_SHOWN_DIGITS = 40
+
+
+def show(x: Fraction) -> str:
+    """``x`` for a message: exact when short, else its magnitude (a number of thousands of
+    digits is never turned into text).
+
+    Examples
+    --------
+    >>> show(Fraction(-1, 3)), show(Fraction(10) ** 5000), show(-Fraction(1, 10 ** 400))
+    ('-1/3', 'about 1.000e+5000', 'about -1.000e-400')
+    """
+    x = Fraction(x)
+    if max(x.numerator.bit_length(), x.denominator.bit_length()) <= _SHOWN_DIGITS * 3.32:
+        return str(format_rational(x))
+    return "about " + _magnitude(x)
+
+
+def _magnitude(x: Fraction) -> str:
+    """``x`` in scientific notation with 4 significant digits, from exact arithmetic."""
+    import math
+
+    if x == 0:
+        return "0"
+    sign, a = ("-" if x < 0 else ""), abs(x)
+    e = int(math.floor(math.log10(a.numerator) - math.log10(a.denominator)))
+    mantissa = float(a / Fraction(10) ** e)
+    if mantissa >= 10:  # log10 rounded down across a power of ten
+        e, mantissa = e + 1, mantissa / 10
+    elif mantissa < 1:
+        e, mantissa = e - 1, mantissa * 10
+    return f"{sign}{mantissa:.3f}e{e:+d}"
+
+
+def _number(value, key: str) -> Fraction:
+    """One exact number of ``[control]``, refused beyond floating-point range."""
+    x = as_fraction(value, key=key)
+    try:
+        float(x)
+    except OverflowError:
+        raise InvalidInputError(key, expected=FLOAT_RANGE, found="about " + _magnitude(x)
+                                ) from None
+    return x
 
 DISTURBANCE_TYPES = ("box", "polytope", "ball")
 """The disturbance sets :math:`\\mathcal W` for each :math:`w_k`."""
@@ -41,7 +91,7 @@ def _vector(value, key: str, *, length: int | None = None, what: str = "") -> np
     if length is not None and len(value) != length:
         raise InvalidInputError(key, expected=f"{length} entries{what}",
                                 found=f"{len(value)} entries")
-    out = np.array([as_fraction(x, key=f"{key}[{i}]") for i, x in enumerate(value)],
+    out = np.array([_number(x, f"{key}[{i}]") for i, x in enumerate(value)],
                    dtype=object).reshape(len(value))
     out.flags.writeable = False
     return out
@@ -49,6 +99,14 @@ def _vector(value, key: str, *, length: int | None = None, what: str = "") -> np
 
 def _matrix(value, key: str, *, rows: int | None, cols: int | None, what: str = ""
             ) -> np.ndarray:
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[0] == 0:
+        if cols is not None and value.shape[1] != cols:
+            raise InvalidInputError(key, expected=f"a ? x {cols} matrix{what}",
+                                    found=f"0 x {value.shape[1]}")
+        if rows not in (None, 0):
+            raise InvalidInputError(key, expected=f"a {rows} x ? matrix{what}",
+                                    found=f"0 x {value.shape[1]}")
+        return np.zeros(value.shape, dtype=object)
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if not isinstance(value, list | tuple) or any(not isinstance(r, list | tuple) for r in value):
@@ -60,13 +118,13 @@ def _matrix(value, key: str, *, rows: int | None, cols: int | None, what: str = 
     expected = f"a {shown[0]} x {shown[1]} matrix{what}"
     if len(lengths) > 1:
         raise InvalidInputError(key, expected=expected, found=f"rows of lengths {lengths}")
-    ncols = lengths[0] if lengths else 0
+    ncols = lengths[0] if lengths else (cols or 0)  # no rows: any width
     if (rows is not None and len(value) != rows) or (cols is not None and ncols != cols):
         raise InvalidInputError(key, expected=expected, found=f"{len(value)} x {ncols}")
     out = np.empty((len(value), ncols), dtype=object)
     for i, row in enumerate(value):
         for j, x in enumerate(row):
-            out[i, j] = as_fraction(x, key=f"{key}[{i}][{j}]")
+            out[i, j] = _number(x, f"{key}[{i}][{j}]")
     out.flags.writeable = False
     return out
 
@@ -144,7 +202,7 @@ class Disturbance:
     @classmethod
     def ball(cls, bound) -> Disturbance:
         """:math:`\\|w_k\\|_2 \\le` ``bound``."""
-        value = as_fraction(bound, key="bound")
+        value = _number(bound, "bound")
         values = np.array([value], dtype=object)
         _nonnegative(values, "bound")
         return cls("ball", bound=values)
@@ -163,7 +221,7 @@ class Disturbance:
         for i, x in enumerate(h):
             if x < 0:
                 raise InvalidInputError(f"hw[{i}]", expected="a number >= 0 (the set must "
-                                        "contain w = 0)", found=str(x))
+                                        "contain w = 0)", found=show(x))
         return cls("polytope", Hw=H, hw=h)
 
     def bounds(self, nw: int) -> np.ndarray:
@@ -195,7 +253,7 @@ def _nonnegative(values: np.ndarray, key: str) -> None:
     for i, x in enumerate(values):
         if x < 0:
             where = key if values.size == 1 else f"{key}[{i}]"
-            raise InvalidInputError(where, expected="a number >= 0", found=str(x))
+            raise InvalidInputError(where, expected="a number >= 0", found=show(x))
 
 
 def _rows(M: np.ndarray) -> list[list]:
@@ -212,7 +270,9 @@ class Control:
     All keyword-only.  ``R`` and ``z`` (the terminal set :math:`R x_N \le z`) are
     optional and go together.  The cost matrices default to identities, the terminal
     one to ``state_cost``; each must be symmetric positive semidefinite (checked
-    exactly).
+    exactly), and so must ``covariance``.  :func:`box_constraints` writes the rows of
+    bounds :math:`|x_k[i]| \le \beta_i`, :math:`|u_k[a]| \le \mu_a`, :math:`|x_N[i]|
+    \le \zeta_i`.
 
     Parameters
     ----------
@@ -226,10 +286,14 @@ class Control:
     state_cost : array_like, (n, n), optional
     input_cost : array_like, (m, m), optional
     terminal_cost : array_like, (n, n), optional
+    covariance : array_like, (nw, nw), optional
+        :math:`\Sigma = \mathbb E[w_k w_k^\top]` of i.i.d. zero-mean disturbances: the
+        objective becomes the expected cost :math:`\mathbb E[J]`.
 
     Attributes
     ----------
     x0, U, V, b, R, z, state_cost, input_cost, terminal_cost : numpy.ndarray of Fraction
+    covariance : numpy.ndarray of Fraction or None
     disturbance : Disturbance
     n, m, s, r : int
 
@@ -246,7 +310,7 @@ class Control:
     """
 
     def __init__(self, *, x0, U, V, b, disturbance: Disturbance, R=None, z=None,
-                 state_cost=None, input_cost=None, terminal_cost=None):
+                 state_cost=None, input_cost=None, terminal_cost=None, covariance=None):
         self.x0 = _vector(x0, "x0")
         n = self.x0.size
         if n == 0:
@@ -266,9 +330,7 @@ class Control:
                                     expected="R and z given together", found="only one of them")
         if R is None:
             R, z = np.zeros((0, n), dtype=object), []
-        self.R = _matrix(R, "R", rows=None, cols=n,
-                         what=f" (r x n, n = {n} entries of x0)") if len(R) else \
-            np.zeros((0, n), dtype=object)
+        self.R = _matrix(R, "R", rows=None, cols=n, what=f" (r x n, n = {n} entries of x0)")
         self.z = _vector(z, "z", length=self.R.shape[0], what=" (one per row of R)")
         if not isinstance(disturbance, Disturbance):
             raise InvalidInputError("disturbance", expected="a qigraph.Disturbance",
@@ -281,16 +343,28 @@ class Control:
             input_cost, "input_cost", rows=m, cols=m, what=f" (m x m, m = {m})")
         self.terminal_cost = self.state_cost if terminal_cost is None else _matrix(
             terminal_cost, "terminal_cost", rows=n, cols=n, what=f" (n x n, n = {n})")
-        for key, M in (("state_cost", self.state_cost), ("input_cost", self.input_cost),
-                       ("terminal_cost", self.terminal_cost)):
+        self.covariance = None
+        if covariance is not None:
+            self.covariance = _matrix(covariance, "covariance", rows=None, cols=None,
+                                      what=" (n_w x n_w)")
+            rows, cols = self.covariance.shape
+            if rows != cols or rows == 0:
+                raise InvalidInputError("covariance", expected="a square n_w x n_w matrix",
+                                        found=f"{rows} x {cols}")
+        costs = [("state_cost", self.state_cost), ("input_cost", self.input_cost),
+                 ("terminal_cost", self.terminal_cost)]
+        if self.covariance is not None:
+            costs.append(("covariance", self.covariance))
+        for key, M in costs:
             if not np.array_equal(M, M.T):
                 i, j = np.argwhere(M != M.T)[0]
                 raise InvalidInputError(key, expected="a symmetric matrix",
-                                        found=f"[{i}][{j}] = {format_rational(M[i, j])} but "
-                                        f"[{j}][{i}] = {format_rational(M[j, i])}")
+                                        found=f"[{i}][{j}] = {show(M[i, j])} but "
+                                        f"[{j}][{i}] = {show(M[j, i])}")
             if not is_psd(M):
-                raise InvalidInputError(key, expected="a positive semidefinite matrix "
-                                        "(a convex cost)", found="an indefinite matrix")
+                what = "(a covariance)" if key == "covariance" else "(a convex cost)"
+                raise InvalidInputError(key, expected=f"a positive semidefinite matrix {what}",
+                                        found="an indefinite matrix")
 
     n = property(lambda self: self.x0.size, doc="Number of states.")
     m = property(lambda self: self.V.shape[1], doc="Number of inputs.")
@@ -309,6 +383,11 @@ class Control:
             self.disturbance.require_size(plant.nw)
         except InvalidInputError as exc:
             raise exc.within(prefix="disturbance") from None
+        if self.covariance is not None and self.covariance.shape[0] != plant.nw:
+            size = self.covariance.shape[0]
+            raise InvalidInputError("covariance", expected=f"a {plant.nw} x {plant.nw} matrix "
+                                    f"(n_w = {plant.nw} disturbances of the plant)",
+                                    found=f"{size} x {size}")
 
     @classmethod
     def from_dict(cls, tree, *, plant) -> Control:
@@ -317,35 +396,54 @@ class Control:
         Keys of errors are relative to ``control``.
         """
         n, m, nw = plant.n, plant.m, plant.nw
-        require_keys(tree, "", required=("x0", "constraints", "disturbance"), optional=("cost",))
+        required = ("x0", "disturbance") if "bounds" in tree else \
+            ("x0", "constraints", "disturbance")
+        require_keys(tree, "", required=required, optional=tuple(
+            k for k in ("constraints", "bounds", "cost") if k not in required))
         x0 = _vector(tree["x0"], "x0", length=n, what=f" (n = {n} states of the plant)")
-        cons = require_table(tree["constraints"], "constraints")
-        require_keys(cons, "constraints", required=("U", "V", "b"), optional=("R", "z"))
-        U = _matrix(cons["U"], "constraints.U", rows=None, cols=n,
-                    what=f" (s x n, n = {n} states)")
-        s = U.shape[0]
-        V = _matrix(cons["V"], "constraints.V", rows=s, cols=m,
-                    what=f" (s x m, s = {s} rows of U, m = {m} inputs)")
-        b = _vector(cons["b"], "constraints.b", length=s, what=f" (s = {s} rows of U)")
-        R = z = None
-        if "R" in cons or "z" in cons:
-            if "R" not in cons or "z" not in cons:
-                missing = "R" if "R" not in cons else "z"
-                raise InvalidInputError(f"constraints.{missing}", expected="R and z together",
-                                        found="nothing (missing)")
-            R = _matrix(cons["R"], "constraints.R", rows=None, cols=n,
-                        what=f" (r x n, n = {n} states)")
-            z = _vector(cons["z"], "constraints.z", length=R.shape[0],
-                        what=f" (r = {R.shape[0]} rows of R)")
+        U, V = np.zeros((0, n), dtype=object), np.zeros((0, m), dtype=object)
+        b = np.zeros(0, dtype=object)
+        R, z = np.zeros((0, n), dtype=object), np.zeros(0, dtype=object)
+        if "constraints" in tree:
+            cons = require_table(tree["constraints"], "constraints")
+            require_keys(cons, "constraints", required=("U", "V", "b"), optional=("R", "z"))
+            U = _matrix(cons["U"], "constraints.U", rows=None, cols=n,
+                        what=f" (s x n, n = {n} states)")
+            s = U.shape[0]
+            V = _matrix(cons["V"], "constraints.V", rows=s, cols=m,
+                        what=f" (s x m, s = {s} rows of U, m = {m} inputs)")
+            b = _vector(cons["b"], "constraints.b", length=s, what=f" (s = {s} rows of U)")
+            if "R" in cons or "z" in cons:
+                if "R" not in cons or "z" not in cons:
+                    missing = "R" if "R" not in cons else "z"
+                    raise InvalidInputError(f"constraints.{missing}",
+                                            expected="R and z together",
+                                            found="nothing (missing)")
+                R = _matrix(cons["R"], "constraints.R", rows=None, cols=n,
+                            what=f" (r x n, n = {n} states)")
+                z = _vector(cons["z"], "constraints.z", length=R.shape[0],
+                            what=f" (r = {R.shape[0]} rows of R)")
+        if "bounds" in tree:
+            bounds = require_table(tree["bounds"], "bounds")
+            require_keys(bounds, "bounds", required=(), optional=("x", "u", "terminal"))
+            try:
+                rows = box_constraints(n=n, m=m, **bounds)
+            except InvalidInputError as exc:
+                raise exc.within(prefix="bounds") from None
+            U, V = np.vstack([U, rows["U"]]), np.vstack([V, rows["V"]])
+            b = np.concatenate([b, rows["b"]])
+            R, z = np.vstack([R, rows["R"]]), np.concatenate([z, rows["z"]])
         disturbance = _disturbance(require_table(tree["disturbance"], "disturbance"), nw=nw)
         cost = require_table(tree.get("cost", {}), "cost")
-        require_keys(cost, "cost", required=(), optional=("state", "input", "terminal"))
+        require_keys(cost, "cost", required=(),
+                     optional=("state", "input", "terminal", "covariance"))
         costs = {}
-        for key, size in (("state", n), ("input", m), ("terminal", n)):
+        for key, size in (("state", n), ("input", m), ("terminal", n), ("covariance", nw)):
             if key in cost:
-                letter = "m" if key == "input" else "n"
-                costs[f"{key}_cost"] = _matrix(cost[key], f"cost.{key}", rows=size, cols=size,
-                                               what=f" ({letter} x {letter}, {letter} = {size})")
+                letter = {"input": "m", "covariance": "n_w"}.get(key, "n")
+                name = "covariance" if key == "covariance" else f"{key}_cost"
+                costs[name] = _matrix(cost[key], f"cost.{key}", rows=size, cols=size,
+                                      what=f" ({letter} x {letter}, {letter} = {size})")
         try:
             return cls(x0=x0, U=U, V=V, b=b, R=R, z=z, disturbance=disturbance, **costs)
         except InvalidInputError as exc:
@@ -357,10 +455,12 @@ class Control:
         cons = {"U": _rows(self.U), "V": _rows(self.V), "b": _list(self.b)}
         if self.r:
             cons.update({"R": _rows(self.R), "z": _list(self.z)})
+        cost = {"state": _rows(self.state_cost), "input": _rows(self.input_cost),
+                "terminal": _rows(self.terminal_cost)}
+        if self.covariance is not None:
+            cost["covariance"] = _rows(self.covariance)
         return {"x0": _list(self.x0), "constraints": cons,
-                "disturbance": self.disturbance.to_dict(),
-                "cost": {"state": _rows(self.state_cost), "input": _rows(self.input_cost),
-                         "terminal": _rows(self.terminal_cost)}}
+                "disturbance": self.disturbance.to_dict(), "cost": cost}
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, Control):
@@ -376,8 +476,60 @@ class Control:
 
 _FILE_KEYS = {"x0": "x0", "U": "constraints.U", "V": "constraints.V", "b": "constraints.b",
               "R": "constraints.R", "z": "constraints.z", "state_cost": "cost.state",
-              "input_cost": "cost.input", "terminal_cost": "cost.terminal"}
+              "input_cost": "cost.input", "terminal_cost": "cost.terminal",
+              "covariance": "cost.covariance"}
 """File keys (relative to ``control``) of the constructor's array parameters."""
+
+
+def box_constraints(*, n: int, m: int, x=None, u=None, terminal=None) -> dict:
+    r"""The rows of the bounds :math:`|x_k[i]| \le x_i` and :math:`|u_k[a]| \le u_a`
+    (:math:`k < N`) and :math:`|x_N[i]| \le \text{terminal}_i`, as the keyword arguments
+    ``U, V, b, R, z`` of :class:`Control` (the ``[control.bounds]`` table).
+
+    Each bound is a number (the same for every entry) or one number per entry, at least
+    0; a bound not given adds no rows.  The rows are :math:`+e_i` then :math:`-e_i` for
+    each entry in turn.
+
+    Examples
+    --------
+    >>> rows = box_constraints(n=2, m=1, x=2, u="1/2", terminal=[1, 3])
+    >>> rows["U"].astype(int).tolist(), rows["V"].astype(int).tolist()
+    ([[1, 0], [-1, 0], [0, 1], [0, -1], [0, 0], [0, 0]], [[0], [0], [0], [0], [1], [-1]])
+    >>> [str(x) for x in rows["b"]], [str(x) for x in rows["z"]]
+    (['2', '2', '2', '2', '1/2', '1/2'], ['1', '1', '3', '3'])
+    >>> Control(x0=[0, 0], **rows, disturbance=Disturbance.box(1)).s
+    6
+    """
+    def entries(value, key: str, size: int) -> np.ndarray:
+        if isinstance(value, list | tuple | np.ndarray):
+            out = _vector(value, key, length=size, what=f" (one per entry, {size})")
+        else:
+            out = np.array([_number(value, key)] * size, dtype=object)
+        _nonnegative(out if out.size else np.zeros(0, dtype=object), key)
+        return out
+
+    out = {"U": np.zeros((0, n), dtype=object), "V": np.zeros((0, m), dtype=object),
+           "b": np.zeros(0, dtype=object), "R": np.zeros((0, n), dtype=object),
+           "z": np.zeros(0, dtype=object)}
+    for key, size, where in (("x", n, "U"), ("u", m, "V"), ("terminal", n, "R")):
+        value = {"x": x, "u": u, "terminal": terminal}[key]
+        if value is None:
+            continue
+        bound = entries(value, key, size)
+        signed = np.zeros((2 * size, size), dtype=object)
+        for i in range(size):
+            signed[2 * i, i], signed[2 * i + 1, i] = Fraction(1), Fraction(-1)
+        signed[signed == 0] = Fraction(0)
+        if where == "R":
+            out["R"] = np.vstack([out["R"], signed])
+            out["z"] = np.concatenate([out["z"], np.repeat(bound, 2)])
+            continue
+        other = np.full((2 * size, m if where == "U" else n), Fraction(0), dtype=object)
+        mine, theirs = ("U", "V") if where == "U" else ("V", "U")
+        out[mine] = np.vstack([out[mine], signed])
+        out[theirs] = np.vstack([out[theirs], other])
+        out["b"] = np.concatenate([out["b"], np.repeat(bound, 2)])
+    return out
 
 
 def _disturbance(tree: dict, *, nw: int) -> Disturbance:

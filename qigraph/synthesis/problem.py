@@ -10,49 +10,51 @@ r"""The paper's Problem 2 as a cvxpy program, solved and mapped back to :math:`(
 When :math:`\mathrm{Sparse}(\mathbf S)` is QI with respect to :math:`\mathbf{CB}`, the
 constraint :math:`\mathbf Q \in -h(\mathcal S, \mathbf{CB})` is exactly
 :math:`\mathbf Q \in \mathrm{Sparse}(\mathbf S)` (the paper's Lemma 1 and Theorem 1), so
-the program is convex; :func:`solve` checks QI first, exactly.
+the program is convex; :func:`solve` checks QI first, exactly.  For a structure that is
+not QI it solves, on request, in the QI closure (a lower bound), in a maximal QI
+sub-structure, or in the sparsity-invariance restriction
+(:mod:`~qigraph.synthesis.invariance`), the last two feasible controllers in the
+structure.
 
-:math:`\mathbf Q` is parametrized by its free entries only: a vector :math:`q` of
-length :math:`\mathrm{nnz}(\mathbf S)` (causality is already in :math:`\mathbf S`).
-The coefficients :math:`F\mathbf Q\mathbf P + G` are not formed as a product of
-stacked matrices (:math:`F = \mathbf{UB} + \mathbf V` is dense below its diagonal, and
-the product has :math:`O(N^3)` terms).  Instead, as in sparse MPC, the disturbance
-responses are auxiliary variables tied by the dynamics:
+The program is built by :mod:`~qigraph.synthesis.formulation` as a few sparse matrices
+over one variable vector (cvxpy then only copies them): no product of stacked matrices
+is formed.  With ``[control.cost] covariance`` the objective is the expected cost.
 
-.. math::
-
-    \Phi_u = \mathbf Q \mathbf P, \qquad
-    \Phi_{x,k+1} = A \Phi_{x,k} + B \Phi_{u,k} + D E_k, \quad \Phi_{x,0} = 0,
-    \qquad F\mathbf Q\mathbf P + G = \mathbf U \Phi_x + \mathbf V \Phi_u,
-
-(:math:`E_k` selects :math:`w_k`), each a sparse equality, keeping only the causal
-entries (:math:`x_k` sees :math:`w_{<k}`, :math:`u_k` sees :math:`w_{<k}` and
-:math:`w_k` through :math:`H`).  The robust counterparts of
-:mod:`~qigraph.synthesis.disturbance` are taken over the coefficients that some
-:math:`\mathbf Q \in \mathrm{Sparse}(\mathbf S)` can make nonzero (boolean pattern
-of the exact stacked matrices); the others are zero for every controller.
-The cost is on the disturbance-free trajectory :math:`\bar{\mathbf x} = \mathbf A x_0 +
-\mathbf B \mathbf v`, :math:`\bar{\mathbf u} = \mathbf v`.
+After the solve, nothing the solver says is taken on trust: the controller
+:math:`(\mathbf L, \mathbf g)` is simulated on the plant (:mod:`~qigraph.synthesis.simulate`),
+its distance from :math:`\mathrm{Sparse}(\mathbf S)` is measured, and only a solve with
+status ``optimal`` whose closed-loop check passes is called the optimum
+(:attr:`Synthesis.verified`).
 """
 
 from __future__ import annotations
 
+import numbers
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from decimal import Decimal
 
 import numpy as np
 
 from ..errors import InvalidInputError, QIGraphError
+from ..limits import MAX_SAMPLES
 from . import maps
-from .control import _FILE_KEYS
-from .disturbance import polytope_vertices, robust_support
-from .simulate import SlackReport, resolve_rng, row_label, worst_slack
+from .control import show
+from .disturbance import polytope_vertices
+from .simulate import (
+    CostReport,
+    SlackReport,
+    expected_cost,
+    resolve_rng,
+    row_label,
+    sampled_cost,
+    worst_slack,
+)
 from .stacked import Stacked
 
 __all__ = ["solve", "build", "robust_slack", "Program", "Synthesis", "NotQIError", "InfeasibleRow",
-           "RELAXATIONS", "SPARSITY_TOL", "FEASIBILITY_TOL", "DEFAULT_SOLVER"]
+           "RELAXATIONS", "RESTRICTIONS", "SPARSITY_TOL", "FEASIBILITY_TOL", "DISPLAY_TOL",
+           "DEFAULT_SOLVER", "TIME_LIMIT_OPTIONS"]
 
 DEFAULT_SOLVER = "CLARABEL"
 """The cvxpy solver used unless another is named."""
@@ -64,16 +66,30 @@ r"""Relative tolerance of :math:`\mathbf L \in \mathrm{Sparse}(\mathbf S)`: the 
 |\mathbf L|)`."""
 
 FEASIBILITY_TOL = 1e-6
-r"""A constraint row counts as unable to hold when the least total violation (the
-elastic program of an infeasible problem) leaves it violated by more than this times
+r"""A constraint counts as holding in closed loop when its worst simulated slack is at
+least :math:`-` this; and a row counts as unable to hold when the least total violation
+(the elastic program of an infeasible problem) leaves it violated by more than this times
 :math:`\max(1, |c_i|)`."""
 
-RELAXATIONS = ("closure", "subset")
-"""What :func:`solve` may do with a structure that is not QI: solve in its QI closure
-(a lower bound on the cost) or in a maximal QI sub-structure (a feasible controller)."""
+DISPLAY_TOL = 1e-9
+r"""In printed controllers, an entry of magnitude at most this times :math:`\max(1,
+\max|\mathbf L|)` is shown as 0 (solver residue); the arrays keep the values."""
+
+RELAXATIONS = ("closure",)
+"""What :func:`solve` may relax a structure that is not QI to: its QI closure (a lower
+bound on the cost, a controller that may use more information)."""
+
+RESTRICTIONS = ("subset", "sparsity-invariance")
+"""What :func:`solve` may restrict a structure that is not QI to: a maximal QI
+sub-structure, or the sparsity-invariance restriction; both give feasible controllers
+in the structure, possibly suboptimal."""
+
+TIME_LIMIT_OPTIONS = {"CLARABEL": "time_limit", "SCS": "time_limit_secs",
+                      "OSQP": "time_limit", "HIGHS": "time_limit"}
+"""The option through which each solver takes a time limit in seconds."""
 
 
-class NotQIError(QIGraphError):
+class NotQIError(QIGraphError, ValueError):
     """The structure is not QI, so Problem 2 is not convex; carries the QI report.
 
     Attributes
@@ -119,122 +135,42 @@ class Program:
     Attributes
     ----------
     problem : cvxpy.Problem
-    q : cvxpy.Variable
-        The free entries of :math:`\\mathbf Q`, at stacked ``entries``.
-    v : cvxpy.Variable
-        :math:`v_0, \\dots, v_{N-1}` stacked (length :math:`mN`).
-    entries : tuple of numpy.ndarray
-        Rows and columns of the free entries of :math:`\\mathbf Q` (those of
-        :math:`\\mathbf S`, in row-major order).
+    z : cvxpy.Variable
+        The one variable vector (:class:`~qigraph.synthesis.formulation.Formulation`).
+    formulation : qigraph.synthesis.formulation.Formulation
     stacked : Stacked
-    excess : cvxpy.Variable or None
-        The elastic program's violations (``elastic=True``), else None.
     build_seconds : float
     """
 
     problem: object
-    q: object
-    v: object
-    entries: tuple
+    z: object
+    formulation: object
     stacked: Stacked
-    excess: object = None
     build_seconds: float = 0.0
+
+    @property
+    def variables(self) -> int:
+        """Scalar variables of the program (responses and supports included)."""
+        return self.formulation.size
 
     def Q(self) -> np.ndarray:
         """The stacked :math:`\\mathbf Q` at the solution."""
-        st = self.stacked
-        out = np.zeros(st.CB.shape[::-1])
-        out[self.entries] = self.q.value
-        return out
+        return self.formulation.Q(self.z.value)
 
     def v_stacked(self) -> np.ndarray:
         """The stacked :math:`\\mathbf v` at the solution (with its zero last block)."""
-        m = self.stacked.B.shape[1] // (self.stacked.horizon + 1)
-        return np.concatenate([self.v.value, np.zeros(m)])
+        m = self.stacked.plant.m
+        return np.concatenate([self.z.value[self.formulation.segments["v"]], np.zeros(m)])
 
-
-def _response_operators(plant, control, structure, stacked: Stacked):
-    r"""Sparse operators of the disturbance responses (row-major vectorizations, with
-    :math:`c_w = N n_w` columns of :math:`\mathbf w`).
-
-    * ``Ky``: :math:`\mathrm{vec}(\Phi_u) = K_y q`, :math:`\Phi_u = \mathbf Q
-      \mathbf P` (first :math:`mN` rows): the column of entry :math:`(r, c)` of
-      :math:`\mathbf S` is row :math:`c` of :math:`\mathbf P` placed at row :math:`r`;
-    * ``Dx, Dy, rhs``: the dynamics :math:`\Phi_{x,k+1} = A\Phi_{x,k} + B\Phi_{u,k}
-      + D E_k`, :math:`\Phi_{x,0} = 0`, as :math:`D_x \mathrm{vec}(\Phi_x) + D_y
-      \mathrm{vec}(\Phi_u) = \mathrm{rhs}` over :math:`\Phi_{x,1..N}`;
-    * ``Mx, My``: the coefficients :math:`U \Phi_{x,k} + V \Phi_{u,k}` (and
-      :math:`R \Phi_{x,N}`) of every constraint row, :math:`F\mathbf Q\mathbf P + G`.
-    """
-    import scipy.sparse as sp
-
-    N, n, m, nw = structure.horizon, plant.n, plant.m, plant.nw
-    cw = N * nw
-    rows, cols = np.nonzero(structure.stacked())
-    exact = stacked.P[:, :cw]
-    nz = np.nonzero(exact != 0)  # the exact pattern: no float decides a zero here
-    Pr = sp.csr_matrix((stacked.numeric("P")[:, :cw][nz], nz), shape=exact.shape)
-    index, data, column = [], [], []
-    for t, (r, c) in enumerate(zip(rows.tolist(), cols.tolist(), strict=True)):
-        pc = Pr.indices[Pr.indptr[c]:Pr.indptr[c + 1]]
-        index.append(r * cw + pc)
-        data.append(Pr.data[Pr.indptr[c]:Pr.indptr[c + 1]])
-        column.append(np.full(pc.size, t))
-    cat = (lambda parts: np.concatenate(parts)) if index else (lambda parts: np.zeros(0))
-    Ky = sp.csc_matrix((cat(data), (cat(index).astype(int), cat(column).astype(int))),
-                       shape=(m * N * cw, rows.size))
-    I_w = sp.eye(cw, format="csr")
-    A, B, D = (getattr(plant, k).astype(float) for k in "ABD")
-    shift = sp.eye(N, k=-1, format="csr")
-    Dx = sp.eye(n * N * cw, format="csr") - sp.kron(sp.kron(shift, A), I_w, format="csr")
-    Dy = -sp.kron(sp.kron(sp.eye(N), B), I_w, format="csr")
-    rhs = np.zeros((N, n, cw))
-    for k in range(N):
-        rhs[k, :, k * nw:(k + 1) * nw] = D
-    s, r = control.s, control.r
-    Ux = sp.lil_matrix((N * s + r, n * N))
-    Vy = sp.lil_matrix((N * s + r, m * N))
-    Uf, Vf, Rf = (M.astype(float) for M in (control.U, control.V, control.R))
-    for k in range(N):
-        if k:
-            Ux[k * s:(k + 1) * s, (k - 1) * n:k * n] = Uf
-        Vy[k * s:(k + 1) * s, k * m:(k + 1) * m] = Vf
-    if r:
-        Ux[N * s:, (N - 1) * n:] = Rf.reshape(r, n)
-    Mx = sp.kron(Ux.tocsr(), I_w, format="csr")
-    My = sp.kron(Vy.tocsr(), I_w, format="csr")
-    # x_{k} sees w_l for l < k only: the other entries of Phi_x are zero, and so are
-    # their equations (0 = 0), so both are left out
-    causal = np.flatnonzero(np.broadcast_to(
-        (np.arange(N)[None, :] < np.arange(1, N + 1)[:, None])[:, None, :, None],
-        (N, n, N, nw)).ravel())
-    Dx = Dx[causal][:, causal]
-    # u_k sees w_l for l < k, and w_k through H when H is not zero (exactly)
-    within = np.arange(N)[None, :] <= np.arange(N)[:, None] - (0 if plant.H.any() else 1)
-    seen = np.broadcast_to(within[:, None, :, None], (N, m, N, nw)).ravel().copy()
-    seen &= np.diff(Ky.tocsr().indptr) > 0  # entries of Phi_u that no q can move are 0
-    seen = np.flatnonzero(seen)
-    return (Ky[seen], Dx, Dy[causal][:, seen], rhs.ravel()[causal], Mx[:, causal],
-            My[:, seen])
-
-
-def _coefficient_pattern(stacked: Stacked, structure) -> np.ndarray:
-    r"""Which coefficients of :math:`F\mathbf Q\mathbf P + G` (first :math:`N` blocks of
-    columns) can be nonzero for some :math:`\mathbf Q \in \mathrm{Sparse}(\mathbf S)`:
-    :math:`\mathrm{Struct}(F)\,\mathbf S\,\mathrm{Struct}(\mathbf P) \vee
-    \mathrm{Struct}(G)` in boolean arithmetic, from the exact zeros of the stacked
-    matrices.  The others are zero for every controller and are left out of the robust
-    counterpart (an absolute value of zero only makes the program degenerate)."""
-    N = stacked.horizon
-    cw = (stacked.G.shape[1] // (N + 1)) * N
-    F = (stacked.F != 0).astype(np.int64)
-    P = (stacked.P[:, :cw] != 0).astype(np.int64)
-    S = structure.stacked().astype(np.int64)
-    return ((F @ S @ P) > 0) | (stacked.G[:, :cw] != 0)
+    def excess(self) -> np.ndarray | None:
+        """The elastic program's violations per robust row, or None."""
+        where = self.formulation.segments.get("excess")
+        return None if where is None or self.z.value is None else self.z.value[where]
 
 
 def build(plant, structure, control, *, objective: Callable | None = None,
-          elastic: bool = False, stacked: Stacked | None = None) -> Program:
+          elastic: bool = False, stacked: Stacked | None = None,
+          restriction: np.ndarray | None = None, explicit: bool = False) -> Program:
     r"""Build Problem 2 for a structure (QI or not: :func:`solve` checks, this does not).
 
     Parameters
@@ -245,13 +181,20 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     objective : callable, optional
         ``objective(x, u)`` returns a convex scalar cvxpy expression of the
         disturbance-free states ``x`` (stacked, length :math:`n(N+1)`) and inputs ``u``
-        (length :math:`mN`); default the quadratic cost of ``control``.
+        (length :math:`mN`); default the quadratic cost of ``control`` (its expectation
+        when ``control.covariance`` is set, which ``objective`` cannot be combined with).
     elastic : bool
         Minimize the total violation :math:`\sum_i t_i` of
         :math:`F\mathbf v + \max(\dots) \le c + t`, :math:`t \ge 0`, instead (to name the
         rows of an infeasible problem).
     stacked : Stacked, optional
         Reuse the stacked matrices.
+    restriction : numpy.ndarray of bool, optional
+        :math:`R`: also require :math:`\mathbf{CB}\,\mathbf Q \in \mathrm{Sparse}(R)`
+        (:mod:`~qigraph.synthesis.invariance`).
+    explicit : bool
+        Every free entry of :math:`\mathbf Q` a variable
+        (:func:`~qigraph.synthesis.formulation.formulate`).
 
     Returns
     -------
@@ -259,73 +202,63 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     """
     import cvxpy as cp
 
+    from .formulation import formulate
+
     start = time.perf_counter()
-    _require_float_range(plant, control)
-    N, m, nw = structure.horizon, plant.m, plant.nw
+    _require_float_range(plant)
+    N = structure.horizon
     st = Stacked(plant, control, horizon=N) if stacked is None else stacked
-    F, c = st.numeric("F"), st.numeric("c")
-    rows, cols = np.nonzero(structure.stacked())
-    Ky, Dx, Dy, rhs, Mx, My = _response_operators(plant, control, structure, st)
-    pattern = _coefficient_pattern(st, structure)
-    if control.disturbance.kind != "box":  # whole blocks a_{i,k}
-        pattern = np.repeat(pattern.reshape(st.rows, N, nw).any(axis=2), nw, axis=1)
-    chosen = np.flatnonzero(pattern)
-    q = cp.Variable(rows.size, name="q")
-    v = cp.Variable(m * N, name="v")
-    X = cp.Variable(Dx.shape[1], name="state_response")
-    Y = cp.Variable(Ky.shape[0], name="input_response")
-    dynamics = [Y == Ky @ q, Dx @ X + Dy @ Y == rhs]
-    coefficients = Mx[chosen] @ X + My[chosen] @ Y
-    support, extra = robust_support(control.disturbance, coefficients, rows=st.rows,
-                                    index=chosen, N=N, nw=nw)
-    extra = [*dynamics, *extra]
-    lhs = F[:, :m * N] @ v + support
-    x = st.numeric("A") @ control.x0.astype(float) + st.numeric("B")[:, :m * N] @ v
-    excess = None
+    st.numeric("F")  # refuses powers of A beyond floating point before anything is built
+    if objective is not None and control.covariance is not None:
+        raise InvalidInputError("objective", expected="no objective with a covariance (the "
+                                "expected cost is the quadratic cost's)",
+                                found="both an objective and control.cost.covariance")
+    pair = None if restriction is None else (np.asarray(restriction, dtype=bool), st.CB)
+    f = formulate(plant, control, structure.stacked(), horizon=N,
+                  covariance=control.covariance, restriction=pair, elastic=elastic,
+                  explicit=explicit)
+    z = cp.Variable(f.size, name="z")
+    constraints = []
+    if f.A_eq.shape[0]:
+        constraints.append(f.A_eq @ z == f.b_eq)
+    if f.A_in.shape[0]:
+        constraints.append(f.A_in @ z <= f.b_in)
+    if f.cones is not None:
+        heads, X = f.cones
+        constraints.append(cp.SOC(z[heads], cp.reshape(X @ z, (heads.size, plant.nw),
+                                                         order="C"), axis=1))
     if elastic:
-        excess = cp.Variable(st.rows, nonneg=True, name="excess")
-        constraints = [lhs <= c + excess, *extra]
-        goal = cp.sum(excess)
+        goal = cp.sum(z[f.segments["excess"]])
+    elif objective is not None:
+        xs, vs = f.segments["xbar"], f.segments["v"]
+        x = cp.hstack([cp.Constant(control.x0.astype(float)), z[xs]])
+        goal = _user_objective(objective, x, z[vs])
     else:
-        constraints = [lhs <= c, *extra]
-        goal = _quadratic_cost(control, x, v, N=N) if objective is None else \
-            _user_objective(objective, x, v)
+        goal = cp.quad_form(z, f.P, assume_PSD=True) + f.constant
     problem = cp.Problem(cp.Minimize(goal), constraints)
-    return Program(problem=problem, q=q, v=v, entries=(rows, cols), stacked=st, excess=excess,
+    return Program(problem=problem, z=z, formulation=f, stacked=st,
                    build_seconds=time.perf_counter() - start)
 
 
-def _require_float_range(plant, control) -> None:
-    """Every number of the plant and of ``control`` as a float, the solver's arithmetic
-    (the file is exact, so ``1e400`` is a valid number that no float holds)."""
-    d = control.disturbance
-    arrays = [(f"plant.{k}", getattr(plant, k)) for k in "ABCDH"] + [
-        (f"control.{_FILE_KEYS[k]}", getattr(control, k)) for k in _FILE_KEYS]
-    arrays += [(f"control.disturbance.{k}", getattr(d, k)) for k in ("bound", "Hw", "hw")
-               if getattr(d, k) is not None]
-    for key, M in arrays:
-        for index, x in np.ndenumerate(M):
+def _require_float_range(plant) -> None:
+    """Every number of the plant as a float, the solver's arithmetic (the file is
+    exact, so ``1e400`` is a valid number that no float holds); ``[control]`` is checked
+    when it is read."""
+    for key in "ABCDH":
+        for index, x in np.ndenumerate(getattr(plant, key)):
             try:
                 float(x)
             except OverflowError:
                 where = "".join(f"[{i}]" for i in index)
-                about = format(Decimal(x.numerator) / Decimal(x.denominator), ".3e")
-                raise InvalidInputError(key + where, expected="a number within floating-point "
-                                        "range (|x| <= 1.8e308) for the solver",
-                                        found=f"about {about}") from None
-
-
-def _quadratic_cost(control, x, v, *, N: int):
-    import cvxpy as cp
-    import scipy.sparse as sp
-
-    Qx = sp.block_diag([control.state_cost.astype(float)] * N
-                       + [control.terminal_cost.astype(float)], format="csc")
-    Qu = sp.block_diag([control.input_cost.astype(float)] * N, format="csc")
-    return cp.quad_form(x, Qx, assume_PSD=True) + cp.quad_form(v, Qu, assume_PSD=True)
+                raise InvalidInputError(f"plant.{key}{where}", expected="a number within "
+                                        "floating-point range (|x| <= 1.8e308) for the solver",
+                                        found=show(x)) from None
 
 
 def _user_objective(objective, x, v):
+    if not callable(objective):
+        raise InvalidInputError("objective", expected="None or a callable objective(x, u)",
+                                found=type(objective).__name__)
     try:
         goal = objective(x, v)
     except Exception as exc:  # noqa: BLE001 - the user's code; say what went wrong
@@ -345,23 +278,41 @@ class Synthesis:
     Attributes
     ----------
     status : str
-        cvxpy's status: ``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``, ...;
-        ``"solver_error"`` when the solver failed.
+        cvxpy's status: ``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``,
+        ``"user_limit"``, ...; ``"solver_error"`` when the solver failed.
+    verified : bool
+        The honest verdict: status ``"optimal"``, :math:`\mathbf L` within
+        :data:`SPARSITY_TOL` of its structure, and every constraint holding in the
+        simulated closed loop within :data:`FEASIBILITY_TOL`.  Only then is ``cost`` the
+        optimum (of the structure solved in).
     cost : float or None
-        The optimal cost (a lower bound on the structure's when ``relaxation`` is
-        ``"closure"``).
+        The programmed optimal value: :math:`J` on the disturbance-free trajectory, or
+        :math:`\mathbb E[J]` with a covariance (a lower bound on the structure's when
+        ``relaxation`` is ``"closure"``).
+    nominal_cost : float or None
+        :math:`J` of the disturbance-free closed loop of :math:`(\mathbf L, \mathbf g)`,
+        simulated.
+    expected : CostReport or None
+        With a covariance: :math:`\mathbb E[J]` of the returned :math:`(\mathbf L,
+        \mathbf g)` from its simulated impulse responses, and the sampled mean.
     L, g, Q, v : numpy.ndarray or None
         Stacked controllers: :math:`\mathbf L` ``(m(N+1), p(N+1))`` with exact zeros
-        outside the structure solved in, :math:`\mathbf g` ``(m(N+1),)``; and
-        :math:`(\mathbf Q, \mathbf v)`.  None unless solved.
+        outside the structure, :math:`\mathbf g` ``(m(N+1),)``; and :math:`(\mathbf Q,
+        \mathbf v)`.  None unless the solver returned a point.
+    problem : qigraph.Problem
+        What was solved (the given structure in ``problem.structure``).
     structure : qigraph.InformationStructure
-        The QI structure solved in (the given one, its closure, or a sub-structure).
+        The structure :math:`\mathbf L` lies in: the given one, its closure, or a
+        sub-structure.
     relaxation : str or None
-        None, ``"closure"`` or ``"subset"``.
+        None or ``"closure"``.
+    restriction : str or None
+        None, ``"subset"`` or ``"sparsity-invariance"``.
+    note : str or None
+        Why a requested relaxation or restriction was not used (the structure is QI).
     margin : float or None
         :math:`\min_i (c - F\mathbf v - \max_{\mathbf w}(F\mathbf Q\mathbf P + G)\mathbf w)_i`
-        evaluated at the solution: the programmed worst slack (about 0 on an active row,
-        a solver-tolerance negative at worst).
+        at the solution, from the stacked matrices (about 0 on an active row).
     sparsity_residual : float or None
         :math:`\max |\mathbf L|` outside the structure before those entries are zeroed.
     sparsity_tolerance : float
@@ -373,13 +324,19 @@ class Synthesis:
         :math:`(\mathbf L, \mathbf g)`.
     infeasible : tuple of InfeasibleRow
         When infeasible: the rows that cannot hold together.
+    warnings : tuple of str
+        What the solver or cvxpy warned about during the solve.
     solver : str
-    build_seconds, solve_seconds : float
-    variables : int
-        Scalar decision variables of :math:`(\mathbf Q, \mathbf v)`.
     solver_message : str or None
-        Why the solver failed (cvxpy's ``SolverError``) when ``status`` is
-        ``"solver_error"``, else None.
+        Why the solver failed (cvxpy's ``SolverError``), else None.
+    time_limit : float or None
+        The time limit given, in seconds.
+    time_limit_reached : bool
+    build_seconds, solve_seconds, check_seconds : float
+    variables : int
+        Scalar variables of the program.
+    counts : dict
+        Sizes of the program (:attr:`~qigraph.synthesis.formulation.Formulation.counts`).
     """
 
     status: str
@@ -388,48 +345,185 @@ class Synthesis:
     g: np.ndarray | None
     Q: np.ndarray | None
     v: np.ndarray | None
+    problem: object
     structure: object
-    relaxation: str | None
-    margin: float | None
-    sparsity_residual: float | None
-    sparsity_tolerance: float
-    sparsity_ok: bool | None
-    slack: SlackReport | None
+    relaxation: str | None = None
+    restriction: str | None = None
+    note: str | None = None
+    verified: bool = False
+    nominal_cost: float | None = None
+    expected: CostReport | None = None
+    margin: float | None = None
+    sparsity_residual: float | None = None
+    sparsity_tolerance: float = SPARSITY_TOL
+    sparsity_ok: bool | None = None
+    slack: SlackReport | None = None
     infeasible: tuple = field(default=())
+    warnings: tuple = field(default=())
     solver: str = DEFAULT_SOLVER
+    solver_message: str | None = None
+    time_limit: float | None = None
+    time_limit_reached: bool = False
     build_seconds: float = 0.0
     solve_seconds: float = 0.0
+    check_seconds: float = 0.0
     variables: int = 0
-    solver_message: str | None = None
+    counts: dict = field(default_factory=dict)
 
     @property
     def solved(self) -> bool:
-        """Whether a controller was found (status optimal or optimal_inaccurate)."""
+        """Whether the solver returned a controller (verified or not: see
+        :attr:`verified`)."""
         return self.L is not None
+
+    @property
+    def horizon(self) -> int:
+        return self.structure.horizon
+
+    def L_block(self, k: int, j: int) -> np.ndarray:
+        r"""The gain :math:`L_{k,j}` (``m x p``) of :math:`u_k = \sum_{j \le k} L_{k,j}
+        y_j + g_k`.
+
+        Raises
+        ------
+        InvalidInputError
+            Without a controller, or for indices outside :math:`0 \le j \le k < N`.
+        """
+        if self.L is None:
+            raise InvalidInputError("L", expected="a solved synthesis", found=self.status)
+        N, m, p = self.horizon, self.problem.plant.m, self.problem.plant.p
+        for name, value in (("k", k), ("j", j)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise InvalidInputError(name, expected="an integer", found=repr(value)[:40])
+        if not 0 <= j <= k < N:
+            raise InvalidInputError("(k, j)", expected=f"0 <= j <= k < N = {N}",
+                                    found=f"({k}, {j})")
+        out = self.L[k * m:(k + 1) * m, j * p:(j + 1) * p].copy()
+        out.flags.writeable = False
+        return out
+
+    def summary(self, *, source: str | None = None) -> str:
+        """The report of ``qigraph solve`` (text), headed by ``source`` (a file name)."""
+        from .text import summary
+
+        return summary(self, source=source)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def __repr__(self) -> str:
+        cost = "None" if self.cost is None else f"{self.cost:.6g}"
+        how = self.relaxation or self.restriction
+        return (f"Synthesis(status={self.status!r}, verified={self.verified}, cost={cost}, "
+                f"horizon={self.horizon}" + (f", {how}" if how else "") + ")")
 
     def to_dict(self) -> dict:
         """The JSON object of ``qigraph solve --format json`` (DESIGN.md)."""
         lists = lambda X: None if X is None else X.tolist()  # noqa: E731
-        out = {"status": self.status, "cost": self.cost, "L": lists(self.L), "g": lists(self.g),
+        out = {"status": self.status, "verified": self.verified, "cost": self.cost,
+               "nominal_cost": self.nominal_cost, "L": lists(self.L), "g": lists(self.g),
                "Q": lists(self.Q), "v": lists(self.v), "relaxation": self.relaxation,
-               "margin": self.margin, "sparsity_residual": self.sparsity_residual,
+               "restriction": self.restriction, "note": self.note, "margin": self.margin,
+               "sparsity_residual": self.sparsity_residual,
                "sparsity_tolerance": self.sparsity_tolerance, "sparsity_ok": self.sparsity_ok,
-               "solver": self.solver, "build_seconds": self.build_seconds,
-               "solve_seconds": self.solve_seconds, "variables": self.variables,
-               "solver_message": self.solver_message,
+               "solver": self.solver, "solver_message": self.solver_message,
+               "warnings": list(self.warnings), "time_limit": self.time_limit,
+               "time_limit_reached": self.time_limit_reached,
+               "build_seconds": self.build_seconds, "solve_seconds": self.solve_seconds,
+               "check_seconds": self.check_seconds, "variables": self.variables,
+               "counts": dict(self.counts),
                "infeasible": [r.to_dict() for r in self.infeasible]}
         out.update(self.slack.to_dict() if self.slack else
                    {"worst_slack": None, "worst_row": None, "samples": 0, "vertices": 0,
                     "seed": None})
+        out["expected"] = self.expected.to_dict() if self.expected else None
         return out
 
 
+def _count(value, key: str, *, minimum: int, maximum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidInputError(key, expected=f"an integer from {minimum} to {maximum}",
+                                found=repr(value)[:40] if isinstance(value, str | float)
+                                else type(value).__name__)
+    if not minimum <= value <= maximum:
+        raise InvalidInputError(key, expected=f"an integer from {minimum} to {maximum}",
+                                found=str(value) if abs(value) < 10 ** 30 else "a larger one")
+    return int(value)
+
+
+def _seconds(value, key: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidInputError(key, expected="None or a number of seconds > 0",
+                                found=repr(value)[:40] if isinstance(value, str)
+                                else type(value).__name__)
+    value = float(value)
+    if not (value > 0 and np.isfinite(value)):
+        raise InvalidInputError(key, expected="a number of seconds > 0", found=repr(value))
+    return value
+
+
+def _check_arguments(problem, *, solver, relax, restrict, samples, rng, all_vertices,
+                     time_limit, solver_options, verbose, progress):
+    """Every argument of :func:`solve` checked before any work (InvalidInputError)."""
+    import cvxpy as cp
+
+    from ..io import Problem
+
+    if not isinstance(problem, Problem):
+        raise InvalidInputError("problem", expected="a qigraph.Problem (qg.load(FILE) or "
+                                "qg.Problem(plant, structure, control=...))",
+                                found=type(problem).__name__)
+    if problem.control is None:
+        raise InvalidInputError("control", expected="a [control] section (Problem 2's data)",
+                                found="nothing (missing)")
+    if not isinstance(solver, str):
+        raise InvalidInputError("solver", expected="a cvxpy solver name (one of "
+                                + ", ".join(cp.installed_solvers()) + ")",
+                                found=type(solver).__name__)
+    if solver.upper() not in cp.installed_solvers():
+        raise InvalidInputError("solver", expected="one of the installed cvxpy solvers " +
+                                ", ".join(cp.installed_solvers()), found=repr(solver)[:40])
+    if relax == "subset":
+        raise InvalidInputError("relax", expected='None or "closure" (a sub-structure is a '
+                                'restriction: restrict="subset")', found="'subset'")
+    if relax is not None and relax not in RELAXATIONS:
+        raise InvalidInputError("relax", expected="None or one of " + ", ".join(RELAXATIONS),
+                                found=repr(relax)[:40])
+    if restrict is not None and restrict not in RESTRICTIONS:
+        raise InvalidInputError("restrict", expected="None or one of " +
+                                ", ".join(RESTRICTIONS), found=repr(restrict)[:40])
+    if relax is not None and restrict is not None:
+        raise InvalidInputError("relax", expected="relax or restrict, not both",
+                                found=f"relax={relax!r}, restrict={restrict!r}")
+    _count(samples, "samples", minimum=0, maximum=MAX_SAMPLES)
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        resolve_rng(rng)  # a bad seed is refused before the solver runs, not after
+    for key, value in (("all_vertices", all_vertices), ("verbose", verbose),
+                       ("progress", progress)):
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidInputError(key, expected="True or False", found=type(value).__name__)
+    limit = _seconds(time_limit, "time_limit")
+    if limit is not None and solver.upper() not in TIME_LIMIT_OPTIONS:
+        raise InvalidInputError("time_limit", expected="a solver that takes a time limit ("
+                                + ", ".join(TIME_LIMIT_OPTIONS) + ")", found=solver.upper())
+    if solver_options is not None:
+        if not isinstance(solver_options, Mapping) or not all(
+                isinstance(k, str) and k.isidentifier() for k in solver_options):
+            raise InvalidInputError("solver_options", expected="a mapping of option names "
+                                    "to values", found=type(solver_options).__name__)
+    return limit
+
+
 def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
-          objective: Callable | None = None, samples: int = 1000, rng=None,
-          all_vertices: bool = True) -> Synthesis:
+          restrict: str | None = None, objective: Callable | None = None,
+          samples: int = 1000, rng=None, all_vertices: bool = True,
+          time_limit: float | None = None, solver_options: Mapping | None = None,
+          verbose: bool = False, progress: bool = False) -> Synthesis:
     r"""Solve Problem 2 for a :class:`qigraph.Problem` with a ``control`` and map the
     solution to the structured output feedback :math:`\mathbf u = \mathbf L \mathbf y +
-    \mathbf g`.
+    \mathbf g`; then check it in closed loop.
 
     Parameters
     ----------
@@ -437,21 +531,35 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
         With ``problem.control`` set.
     solver : str
         A cvxpy solver name (default Clarabel).
-    relax : {None, "closure", "subset"}
+    relax : {None, "closure"}
         For a structure that is not QI: solve in its QI closure (the cost is a lower
-        bound and :math:`\mathbf L` may use information outside the structure) or in a
-        maximal QI sub-structure (a feasible, possibly suboptimal, structured controller).
-        Without it such a structure raises :class:`NotQIError`.
+        bound and :math:`\mathbf L` may use information outside the structure).
+    restrict : {None, "subset", "sparsity-invariance"}
+        For a structure that is not QI: solve in a maximal QI sub-structure, or in the
+        sparsity-invariance restriction (:mod:`~qigraph.synthesis.invariance`): feasible,
+        possibly suboptimal, controllers in the structure.  Without ``relax`` or
+        ``restrict`` such a structure raises :class:`NotQIError`; for a QI structure they
+        are not needed, the structure is solved as it is and ``note`` says so.
     objective : callable, optional
         ``objective(x, u)``, a convex cvxpy expression of the disturbance-free
         trajectory; see :func:`build`.
     samples : int
-        Disturbance sequences simulated in closed loop (besides every vertex when there
-        are at most :data:`~qigraph.synthesis.disturbance.VERTEX_LIMIT`).
+        Disturbance sequences simulated in closed loop, from 0 to
+        :data:`~qigraph.limits.MAX_SAMPLES` (besides every vertex when there are at most
+        :data:`~qigraph.synthesis.disturbance.VERTEX_LIMIT`); with a covariance, also the
+        number of Gaussian sequences of the sampled mean cost.
     rng : None, int or numpy.random.Generator
         For the sampling; the seed is recorded in ``result.slack.seed``.
     all_vertices : bool
         Also simulate every vertex of :math:`\mathcal W^N` when there are few.
+    time_limit : float, optional
+        Seconds the solver may take (:data:`TIME_LIMIT_OPTIONS`).
+    solver_options : mapping, optional
+        Passed to the solver through cvxpy (``{"max_iter": 400}``).
+    verbose : bool
+        Let the solver print its log.
+    progress : bool
+        A progress bar on standard error (:mod:`qigraph.progress`).
 
     Returns
     -------
@@ -460,115 +568,190 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
     Raises
     ------
     NotQIError
-        The structure is not QI (exact arithmetic) and ``relax`` is None.
+        The structure is not QI (exact arithmetic) and neither ``relax`` nor
+        ``restrict`` is given.
     InvalidInputError
-        No ``control``, a bad solver name or ``relax``.
+        No ``control``, or any bad argument.
 
     Examples
     --------
     >>> import qigraph as qg
     >>> result = qg.solve(qg.load("examples/synthesis-chain.toml"), rng=0)
-    >>> result.status, round(result.cost, 4), result.sparsity_ok
-    ('optimal', 1.809, True)
+    >>> result.status, result.verified, round(result.cost, 4), result.sparsity_ok
+    ('optimal', True, 1.809, True)
     >>> result.slack.worst >= -1e-6, result.slack.vertices
     (True, 4096)
     """
     import cvxpy as cp
 
+    from ..progress import bar
     from ..qi import check
 
+    limit = _check_arguments(problem, solver=solver, relax=relax, restrict=restrict,
+                             samples=samples, rng=rng, all_vertices=all_vertices,
+                             time_limit=time_limit, solver_options=solver_options,
+                             verbose=verbose, progress=progress)
     control = problem.control
-    if control is None:
-        raise InvalidInputError("control", expected="a [control] section (Problem 2's data)",
-                                found="nothing (missing)")
-    if solver.upper() not in cp.installed_solvers():
-        raise InvalidInputError("solver", expected="one of the installed cvxpy solvers " +
-                                ", ".join(cp.installed_solvers()), found=repr(solver))
-    if relax is not None and relax not in RELAXATIONS:
-        raise InvalidInputError("relax", expected="None or one of " + ", ".join(RELAXATIONS),
-                                found=repr(relax))
-    if rng is not None and not isinstance(rng, np.random.Generator):
-        resolve_rng(rng)  # a bad seed is refused before the solver runs, not after
     if control.disturbance.kind == "polytope":  # sampling and vertices need it bounded
         try:
             polytope_vertices(control.disturbance.Hw, control.disturbance.hw)
         except InvalidInputError as exc:
             raise exc.within(prefix="control") from None
     plant, structure = problem.plant, problem.structure
-    report = check(plant, structure, arithmetic="exact")
-    if not report.qi:
-        if relax is None:
-            raise NotQIError(report)
-        from .. import nearest
+    solver = solver.upper()
+    with bar(total=4, desc=f"qigraph solve ({solver})", enabled=progress, unit="step") as tick:
+        report = check(plant, structure, arithmetic="exact")
+        note, R = None, None
+        if not report.qi:
+            if relax is None and restrict is None:
+                raise NotQIError(report)
+            from .. import nearest
 
-        structure = (nearest.closure if relax == "closure" else nearest.maximal_subset)(
-            plant, structure, arithmetic="exact")
-    else:
-        relax = None
-    program = build(plant, structure, control, objective=objective)
-    start = time.perf_counter()
+            if relax == "closure":
+                structure = nearest.closure(plant, structure, arithmetic="exact")
+            elif restrict == "subset":
+                structure = nearest.maximal_subset(plant, structure, arithmetic="exact")
+            else:
+                from .invariance import patterns
+
+                _, R = patterns(structure.stacked())
+        elif relax is not None or restrict is not None:
+            note = (f"the structure is QI, so it was solved as it is (no {relax or restrict} "
+                    "needed: its optimum is the global one)")
+            relax = restrict = None
+        tick(1)
+        program = build(plant, structure, control, objective=objective, restriction=R)
+        tick(1)
+        options = dict(solver_options or {})
+        if limit is not None:
+            options[TIME_LIMIT_OPTIONS[solver]] = limit
+        status, message, caught, seconds = _run(program.problem, solver=solver,
+                                                options=options, verbose=verbose,
+                                                refresh=tick if progress else None)
+        tick(1)
+        common = dict(problem=problem, structure=structure, relaxation=relax,
+                      restriction=restrict, note=note, solver=solver,
+                      solver_message=message, warnings=caught, time_limit=limit,
+                      time_limit_reached=bool(limit is not None and status == cp.USER_LIMIT
+                                              and seconds >= 0.9 * limit),
+                      build_seconds=program.build_seconds, solve_seconds=seconds,
+                      variables=program.variables, counts=dict(program.formulation.counts))
+        value = program.z.value
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or value is None \
+                or not np.isfinite(value).all():
+            infeasible = ()
+            if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+                infeasible = _infeasible_rows(plant, structure, control, program,
+                                              solver=solver, restriction=R)
+            return Synthesis(status=status, cost=None, L=None, g=None, Q=None, v=None,
+                             infeasible=infeasible, **common)
+        start = time.perf_counter()
+        st = program.stacked
+        Q, v = program.Q(), program.v_stacked()
+        CB, CA = st.numeric("CB"), st.numeric("CA")
+        L_raw = maps.q_to_l(Q, CB)
+        S = structure.stacked()
+        residual = float(np.abs(L_raw[~S]).max()) if (~S).any() else 0.0
+        L = np.where(S, L_raw, 0.0)
+        g = maps.v_to_g(v, L=L, CB=CB, CA=CA)
+        N = structure.horizon
+        slack = worst_slack(plant, control, L=L, g=g, horizon=N, samples=samples, rng=rng,
+                            all_vertices=all_vertices)
+        nominal = expected_cost(plant, control, L=L, g=g, horizon=N, covariance=None).value
+        expected = None
+        if control.covariance is not None:
+            exact = expected_cost(plant, control, L=L, g=g, horizon=N,
+                                  covariance=control.covariance)
+            mean = sampled_cost(plant, control, L=L, g=g, horizon=N, samples=samples,
+                                rng=slack.seed if slack.seed is not None else rng)
+            expected = CostReport(value=exact.value, nominal=nominal, mean=mean[0],
+                                  standard_error=mean[1], samples=samples)
+        margin = float(robust_slack(control, st, Q=Q, v=v).min()) if st.rows else np.inf
+        sparsity_ok = residual <= SPARSITY_TOL * max(1.0, float(np.abs(L).max()))
+        verified = bool(status == cp.OPTIMAL and sparsity_ok
+                        and slack.worst >= -FEASIBILITY_TOL)
+        tick(1)
+        return Synthesis(status=status, cost=float(program.problem.value), L=L, g=g, Q=Q,
+                         v=v, verified=verified, nominal_cost=nominal, expected=expected,
+                         margin=margin, sparsity_residual=residual, sparsity_ok=sparsity_ok,
+                         slack=slack, check_seconds=time.perf_counter() - start, **common)
+
+
+def _run(problem, *, solver: str, options: dict, verbose: bool, refresh=None):
+    """Solve, catching cvxpy's warnings as report lines: ``(status, message, warnings,
+    seconds)``."""
+    import threading
+    import warnings
+
+    import cvxpy as cp
+
+    stop = threading.Event()
+    if refresh is not None:  # keep the bar's clock moving while the solver runs
+        def beat():
+            while not stop.wait(0.5):
+                refresh(0)
+        threading.Thread(target=beat, daemon=True).start()
     message = None
-    try:
-        program.problem.solve(solver=solver.upper())
-        status = program.problem.status
-    except cp.SolverError as exc:
-        status, message = "solver_error", str(exc)
-    solve_seconds = time.perf_counter() - start
-    common = dict(structure=structure, relaxation=relax, sparsity_tolerance=SPARSITY_TOL,
-                  solver=solver.upper(), build_seconds=program.build_seconds,
-                  solve_seconds=solve_seconds, variables=program.q.size + program.v.size,
-                  solver_message=message)
-    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        infeasible = ()
-        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            infeasible = _infeasible_rows(plant, structure, control, program, solver=solver)
-        return Synthesis(status=status, cost=None, L=None, g=None, Q=None, v=None, margin=None,
-                         sparsity_residual=None, sparsity_ok=None, slack=None,
-                         infeasible=infeasible, **common)
-    st = program.stacked
-    Q, v = program.Q(), program.v_stacked()
-    CB, CA = st.numeric("CB"), st.numeric("CA")
-    L_raw = maps.q_to_l(Q, CB)
-    S = structure.stacked()
-    residual = float(np.abs(L_raw[~S]).max()) if (~S).any() else 0.0
-    L = np.where(S, L_raw, 0.0)
-    g = maps.v_to_g(v, L=L, CB=CB, CA=CA)
-    slack = worst_slack(plant, control, L=L, g=g, horizon=structure.horizon, samples=samples,
-                        rng=rng, all_vertices=all_vertices)
-    return Synthesis(status=status, cost=float(program.problem.value), L=L, g=g, Q=Q, v=v,
-                     margin=float(robust_slack(control, st, Q=Q, v=v).min()),
-                     sparsity_residual=residual,
-                     sparsity_ok=residual <= SPARSITY_TOL * max(1.0, float(np.abs(L).max())),
-                     slack=slack, **common)
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            problem.solve(solver=solver, verbose=verbose, **options)
+            status = problem.status
+        except cp.SolverError as exc:
+            status, message = "solver_error", str(exc)
+        except TypeError as exc:  # cvxpy passes unknown options on; solvers refuse them
+            stop.set()
+            raise InvalidInputError("solver_options", expected=f"options that {solver} takes",
+                                    found=str(exc)[:160]) from None
+        except ValueError as exc:
+            stop.set()
+            raise InvalidInputError("solver_options", expected=f"options that {solver} takes",
+                                    found=str(exc)[:160]) from None
+    stop.set()
+    seconds = time.perf_counter() - start
+    lines = []
+    for w in caught:
+        text = " ".join(str(w.message).split())
+        if text and text not in lines:
+            lines.append(text)
+    return status, message, tuple(lines), seconds
 
 
 def robust_slack(control, stacked: Stacked, *, Q: np.ndarray, v: np.ndarray) -> np.ndarray:
     r""":math:`c - F\mathbf v - \max_{\mathbf w}(F\mathbf Q\mathbf P + G)\mathbf w`, row by
-    row, in floating point (:func:`~qigraph.synthesis.disturbance.support_value`)."""
+    row, in floating point (:func:`~qigraph.synthesis.disturbance.support_value`), from
+    the stacked matrices: independent of the program's formulation."""
     from .disturbance import support_value
 
     st, N = stacked, stacked.horizon
     F, G, P, c = (st.numeric(k) for k in ("F", "G", "P", "c"))
     nw = G.shape[1] // (N + 1)
     a = (F @ Q @ P + G)[:, :N * nw].reshape(st.rows, N, nw)
-    support = support_value(control.disturbance, a)
+    support = support_value(control.disturbance, a) if nw else np.zeros(st.rows)
     return c - F @ v - support
 
 
-def _infeasible_rows(plant, structure, control, program: Program, *, solver: str
-                     ) -> tuple[InfeasibleRow, ...]:
+def _infeasible_rows(plant, structure, control, program: Program, *, solver: str,
+                     restriction=None) -> tuple[InfeasibleRow, ...]:
+    import warnings
+
     import cvxpy as cp
 
-    elastic = build(plant, structure, control, elastic=True, stacked=program.stacked)
-    try:
-        elastic.problem.solve(solver=solver.upper())
-    except cp.SolverError:
-        return ()
-    if elastic.excess.value is None:
+    elastic = build(plant, structure, control, elastic=True, stacked=program.stacked,
+                    restriction=restriction)
+    with warnings.catch_warnings():  # the verdict is the program's; this only names rows
+        warnings.simplefilter("ignore")
+        try:
+            elastic.problem.solve(solver=solver)
+        except cp.SolverError:
+            return ()
+    excess = elastic.excess()
+    if excess is None:
         return ()
     c = program.stacked.numeric("c")
     out = []
-    for i, t in enumerate(elastic.excess.value):
+    for i, t in enumerate(excess):
         if t > FEASIBILITY_TOL * max(1.0, abs(c[i])):
             out.append(InfeasibleRow(row=i, label=row_label(i, s=control.s,
                                                             horizon=structure.horizon),

@@ -10,10 +10,12 @@ r"""The stacked matrices of the paper's appendix, exactly.
     c = \begin{bmatrix} \mathbf 1_N \otimes b \\ z \end{bmatrix} - \mathbf U \mathbf A x_0,
 
 so that the constraints read :math:`F \mathbf u + G \mathbf w \le c`.  Every matrix is
-built block by block from the exact powers :math:`A^g` (no product of stacked matrices
-is formed), as numpy object arrays of Fractions; :meth:`Stacked.numeric` gives the float
-copies handed to the solver.  Vectors :math:`\mathbf u, \mathbf w` carry the paper's zero
-last block.
+built block by block from the powers :math:`A^g` (no product of stacked matrices is
+formed): exactly, as numpy object arrays of Fractions, when an attribute is first read;
+in floating point by :meth:`Stacked.numeric`, which the solver's checks use, by the same
+construction on float copies of the data (so that a large problem never builds
+hundreds of thousands of Fractions it does not need).  Vectors :math:`\mathbf u,
+\mathbf w` carry the paper's zero last block.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ class Stacked:
     ----------
     A, E, B, E_D, C, H, U, V, F, G, c, P, CB, CA : numpy.ndarray of Fraction
         As in the appendix; ``CB`` is :math:`\mathbf{C}\mathbf{B}` and ``CA`` the vector
-        :math:`\mathbf C \mathbf A x_0`.
+        :math:`\mathbf C \mathbf A x_0`.  Computed exactly on first use.
     rows : int
         :math:`Ns + r`, the number of constraint rows.
 
@@ -62,99 +64,140 @@ class Stacked:
     array([[0, 0, 0],
            [1, 0, 0],
            [2, 1, 0]])
-    >>> [str(x) for x in st.c]
-    ['4', '3']
+    >>> [str(x) for x in st.c], st.numeric("c").tolist()
+    (['4', '3'], [4.0, 3.0])
     """
 
     def __init__(self, plant, control, *, horizon: int):
-        N = horizon
-        n, m, p, nw = plant.n, plant.m, plant.p, plant.nw
-        s, r = control.s, control.r
-        A, B, C, D, H = plant.A, plant.B, plant.C, plant.D, plant.H
-        powers = [np.array(_identity(n), dtype=object)]
-        for _ in range(N):
-            powers.append(A.dot(powers[-1]))
-        AB = [Ag.dot(B) for Ag in powers]
-        AD = [Ag.dot(D) for Ag in powers]
-        self.horizon, self.rows = N, N * s + r
-        self.A = np.vstack(powers)
-        self.E = _toeplitz(powers, N=N, rows=n, cols=n)
-        self.B = _toeplitz(AB, N=N, rows=n, cols=m)
-        self.E_D = _toeplitz(AD, N=N, rows=n, cols=nw)
-        self.C = _block_diagonal(C, N + 1)
-        self.H = _block_diagonal(H, N + 1)
-        self.U = _zeros(N * s + r, n * (N + 1))
-        self.V = _zeros(N * s + r, m * (N + 1))
-        for k in range(N):
-            self.U[k * s:(k + 1) * s, k * n:(k + 1) * n] = control.U
-            self.V[k * s:(k + 1) * s, k * m:(k + 1) * m] = control.V
-        self.U[N * s:, N * n:] = control.R
-        # F = U B + V, G = U E_D, P = C E_D + H, CB, block by block.
-        self.F = self.V.copy()
-        self.G = _zeros(N * s + r, nw * (N + 1))
-        self.P = self.H.copy()
-        self.CB = _zeros(p * (N + 1), m * (N + 1))
-        UAB = [control.U.dot(X) for X in AB]
-        UAD = [control.U.dot(X) for X in AD]
-        RAB = [control.R.dot(X) for X in AB]
-        RAD = [control.R.dot(X) for X in AD]
-        CAB = [C.dot(X) for X in AB]
-        CAD = [C.dot(X) for X in AD]
-        for k in range(1, N + 1):
-            for j in range(k):
-                g = k - j - 1
-                self.CB[k * p:(k + 1) * p, j * m:(j + 1) * m] = CAB[g]
-                self.P[k * p:(k + 1) * p, j * nw:(j + 1) * nw] += CAD[g]
-                if k < N:
-                    self.F[k * s:(k + 1) * s, j * m:(j + 1) * m] += UAB[g]
-                    self.G[k * s:(k + 1) * s, j * nw:(j + 1) * nw] = UAD[g]
-                else:
-                    self.F[N * s:, j * m:(j + 1) * m] += RAB[g]
-                    self.G[N * s:, j * nw:(j + 1) * nw] = RAD[g]
-        x0 = control.x0
-        self.c = np.concatenate(
-            [control.b - control.U.dot(powers[k].dot(x0)) for k in range(N)]
-            + [control.z - control.R.dot(powers[N].dot(x0))])
-        self.CA = np.concatenate([C.dot(powers[k].dot(x0)) for k in range(N + 1)])
-        for name in NAMES:
-            getattr(self, name).flags.writeable = False
-        self._numeric: dict[str, np.ndarray] = {}
+        self.plant, self.control, self.horizon = plant, control, horizon
+        self.rows = horizon * control.s + control.r
+        self._exact: dict[str, np.ndarray] | None = None
+        self._numeric: dict[str, np.ndarray] | None = None
+
+    def __getattr__(self, name: str):
+        if name in NAMES:  # computed on first use
+            if self.__dict__.get("_exact") is None:
+                self._exact = _build(self.plant, self.control, self.horizon, exact=True)
+            return self._exact[name]
+        raise AttributeError(name)
 
     def numeric(self, name: str) -> np.ndarray:
-        """The float copy of the stacked matrix ``name`` (one of :data:`NAMES`), cached."""
-        if name not in self._numeric:
-            try:
-                out = getattr(self, name).astype(float)
-            except OverflowError:
-                raise InvalidInputError(
-                    "plant", expected="stacked matrices within floating-point range (|x| <= "
-                    "1.8e308) for the solver", found=f"an entry of {name} (powers of A up to "
-                    f"A^{self.horizon}) beyond it") from None
-            out.flags.writeable = False
-            self._numeric[name] = out
-        return self._numeric[name]
+        """The float copy of the stacked matrix ``name`` (one of :data:`NAMES`): rounded
+        from the exact one when that was computed, else built in floating point.
+
+        Raises
+        ------
+        InvalidInputError
+            When an entry is beyond floating-point range (powers of :math:`A`).
+        """
+        if name not in NAMES:
+            raise InvalidInputError("name", expected="one of " + ", ".join(NAMES),
+                                    found=repr(name))
+        if self._numeric is None:
+            if self._exact is not None:
+                out = {}
+                for key, M in self._exact.items():
+                    try:
+                        out[key] = M.astype(float)
+                    except OverflowError:
+                        out[key] = np.full(M.shape, np.inf)
+            else:
+                import warnings
+
+                with warnings.catch_warnings():  # an overflow is refused below
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    out = _build(self.plant, self.control, self.horizon, exact=False)
+            for M in out.values():
+                M.flags.writeable = False
+            self._numeric = out
+        out = self._numeric[name]
+        if not np.isfinite(out).all():
+            raise InvalidInputError(
+                "plant", expected="stacked matrices within floating-point range (|x| <= "
+                "1.8e308) for the solver", found=f"an entry of {name} (powers of A up to "
+                f"A^{self.horizon}) beyond it")
+        return out
 
     def __repr__(self) -> str:
         return f"Stacked(horizon={self.horizon}, rows={self.rows})"
+
+
+def _build(plant, control, N: int, *, exact: bool) -> dict[str, np.ndarray]:
+    """Every stacked matrix, in Fractions (``exact``) or floats, by one construction."""
+    n, m, p, nw = plant.n, plant.m, plant.p, plant.nw
+    s, r = control.s, control.r
+    if exact:
+        conv = lambda M: np.asarray(M, dtype=object)  # noqa: E731
+        zeros = _zeros
+        eye = np.array(_identity(n), dtype=object)
+    else:
+        conv = lambda M: np.asarray(M, dtype=object).astype(float)  # noqa: E731
+        zeros = lambda rows, cols: np.zeros((rows, cols))  # noqa: E731
+        eye = np.eye(n)
+    A, B, C = conv(plant.A), conv(plant.B), conv(plant.C)
+    D, H = conv(plant.D).reshape(n, nw), conv(plant.H).reshape(p, nw)
+    U, V = conv(control.U).reshape(s, n), conv(control.V).reshape(s, m)
+    R = conv(control.R).reshape(r, n)
+    b, z, x0 = conv(control.b), conv(control.z), conv(control.x0)
+    powers = [eye]
+    for _ in range(N):
+        powers.append(A.dot(powers[-1]))
+    AB = [Ag.dot(B) for Ag in powers]
+    AD = [Ag.dot(D) for Ag in powers]
+    out = {"A": np.vstack(powers),
+           "E": _toeplitz(powers, N=N, rows=n, cols=n, zeros=zeros),
+           "B": _toeplitz(AB, N=N, rows=n, cols=m, zeros=zeros),
+           "E_D": _toeplitz(AD, N=N, rows=n, cols=nw, zeros=zeros),
+           "C": _block_diagonal(C, N + 1, zeros=zeros),
+           "H": _block_diagonal(H, N + 1, zeros=zeros)}
+    Us, Vs = zeros(N * s + r, n * (N + 1)), zeros(N * s + r, m * (N + 1))
+    for k in range(N):
+        Us[k * s:(k + 1) * s, k * n:(k + 1) * n] = U
+        Vs[k * s:(k + 1) * s, k * m:(k + 1) * m] = V
+    Us[N * s:, N * n:] = R
+    # F = U B + V, G = U E_D, P = C E_D + H, CB, block by block.
+    F, G, P = Vs.copy(), zeros(N * s + r, nw * (N + 1)), out["H"].copy()
+    CB = zeros(p * (N + 1), m * (N + 1))
+    UAB, UAD = [U.dot(X) for X in AB], [U.dot(X) for X in AD]
+    RAB, RAD = [R.dot(X) for X in AB], [R.dot(X) for X in AD]
+    CAB, CAD = [C.dot(X) for X in AB], [C.dot(X) for X in AD]
+    for k in range(1, N + 1):
+        for j in range(k):
+            g = k - j - 1
+            CB[k * p:(k + 1) * p, j * m:(j + 1) * m] = CAB[g]
+            P[k * p:(k + 1) * p, j * nw:(j + 1) * nw] += CAD[g]
+            if k < N:
+                F[k * s:(k + 1) * s, j * m:(j + 1) * m] += UAB[g]
+                G[k * s:(k + 1) * s, j * nw:(j + 1) * nw] = UAD[g]
+            else:
+                F[N * s:, j * m:(j + 1) * m] += RAB[g]
+                G[N * s:, j * nw:(j + 1) * nw] = RAD[g]
+    c = np.concatenate([b - U.dot(powers[k].dot(x0)) for k in range(N)]
+                       + [z - R.dot(powers[N].dot(x0))])
+    CA = np.concatenate([C.dot(powers[k].dot(x0)) for k in range(N + 1)])
+    out.update(U=Us, V=Vs, F=F, G=G, P=P, CB=CB, c=c, CA=CA)
+    for M in out.values():
+        M.flags.writeable = False
+    return out
 
 
 def _identity(n: int) -> list[list[Fraction]]:
     return [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
 
 
-def _toeplitz(blocks: list[np.ndarray], *, N: int, rows: int, cols: int) -> np.ndarray:
-    """Block (k, j) = ``blocks[k - j - 1]`` for j < k <= N, else zero (the appendix's
-    :math:`\\mathbf E` times :math:`I_{N+1} \\otimes X`)."""
-    out = _zeros(rows * (N + 1), cols * (N + 1))
+def _toeplitz(blocks: list[np.ndarray], *, N: int, rows: int, cols: int, zeros) -> np.ndarray:
+    r"""Block (k, j) = ``blocks[k - j - 1]`` for j < k <= N, else zero (the appendix's
+    :math:`\mathbf E` times :math:`I_{N+1} \otimes X`)."""
+    out = zeros(rows * (N + 1), cols * (N + 1))
     for k in range(1, N + 1):
         for j in range(k):
             out[k * rows:(k + 1) * rows, j * cols:(j + 1) * cols] = blocks[k - j - 1]
     return out
 
 
-def _block_diagonal(X: np.ndarray, count: int) -> np.ndarray:
+def _block_diagonal(X: np.ndarray, count: int, *, zeros) -> np.ndarray:
     rows, cols = X.shape
-    out = _zeros(rows * count, cols * count)
+    out = zeros(rows * count, cols * count)
     for k in range(count):
         out[k * rows:(k + 1) * rows, k * cols:(k + 1) * cols] = X
     return out
