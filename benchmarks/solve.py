@@ -1,52 +1,63 @@
-"""Benchmark building and solving Problem 2 (``qigraph.synthesis.build``) against a
-straightforward formulation, measured in the same run on the same inputs.
+"""Benchmark Problem 2 end to end (``qigraph.solve``: QI check, build, solve, map back,
+closed-loop check) against a straightforward formulation, measured in the same run on
+the same inputs, each case in a process of its own (its time and peak memory).
 
-Plant: a four-state chain x^0 -> x^1 -> x^2 -> x^3 (n = m = p = 4, B = C = I); structure:
-communication delays |a - b| (one hop per step), QI; constraints |x_k[i]| <= 5,
-|u_k[a]| <= 2, |x_N[i]| <= 1; box disturbance |w_k[i]| <= 0.05; quadratic cost.
+Plant: an n-state chain x^0 -> x^1 -> ... (A = I + 1/2 below the diagonal, B = C = D =
+I, n = m = p); structure: one step of delay per hop of distance, d(a, b) = |a - b| (QI);
+box constraints |x_k[i]| <= 5, |u_k[a]| <= 1/2 for k < N and |x_N[i]| <= 1/10 on the
+terminal state; box disturbance |w_k[i]| <= 1/20; quadratic cost (input weight 1/10).
+The input and terminal bounds are active at the optimum.
 
-* ``qigraph``: Q parametrized by its free entries (a vector of length nnz(S)), the
-  coefficients of w one sparse matrix times it, the box's support function as a
-  weighted 1-norm of them;
+* ``qigraph``: ``qg.solve(problem, samples=1000, rng=0)`` (the sparse formulation of
+  ``qigraph.synthesis.formulation``), with its timings split into build, solve (cvxpy
+  and Clarabel) and check;
+* ``explicit``: the same sparse program with every free entry of Q a variable (the
+  ``explicit=True`` form), solved by cvxpy and Clarabel;
 * ``straightforward``: Q a full m(N+1) x p(N+1) variable with ``Q = 0`` outside S as
-  equality constraints, the coefficients ``F @ Q @ P + G`` as a cvxpy matrix expression,
-  and the absolute values as an explicit auxiliary matrix ``T >= +-(F Q P + G)``.
+  equalities, the coefficients ``F @ Q @ P + G`` as a cvxpy matrix expression, and the
+  absolute values as an explicit matrix ``T >= +-(F Q P + G)``; run only while it fits
+  (``--memory`` GB of address space, ``--timeout`` seconds).
 
-"build" is constructing the cvxpy problem (and, for qigraph, the stacked matrices);
-"solve" is ``problem.solve(solver="CLARABEL")``, which includes cvxpy's compilation.
-Both optima are printed and must agree.
+Every optimum is printed; those that finish must agree.
 
-Run: ``python benchmarks/solve.py`` (``--horizons 5 10`` for fewer).
+Run: ``python benchmarks/solve.py`` (the table of the docs), ``--cases 10x40`` for one
+size, ``--repeat 3`` to see the spread on a shared machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
+import subprocess
+import sys
 import time
+from pathlib import Path
 
-import cvxpy as cp
 import numpy as np
 
-import qigraph as qg
-from qigraph.synthesis import Control, Disturbance, Stacked, build
+DEFAULT_CASES = ("4x5", "4x10", "4x20", "10x10", "10x20", "10x40", "2x20", "6x20", "8x20")
 
 
-def chain_problem(N: int) -> qg.Problem:
-    n = 4
+def chain_problem(n: int, N: int):
+    import qigraph as qg
+    from qigraph.synthesis import Control, Disturbance, box_constraints
+
     A = [[1 if i == j else "1/2" if i == j + 1 else 0 for j in range(n)] for i in range(n)]
     plant = qg.Plant(A, np.eye(n, dtype=int))
     structure = qg.delays([[abs(a - b) for b in range(n)] for a in range(n)], horizon=N)
-    eye = np.eye(n, dtype=int)
-    zero = np.zeros((2 * n, n), dtype=int)
-    control = Control(x0=[1, -1, "1/2", 0], U=np.vstack([eye, -eye, zero]).tolist(),
-                      V=np.vstack([zero, eye, -eye]).tolist(), b=[5] * (2 * n) + [2] * (2 * n),
-                      R=np.vstack([eye, -eye]).tolist(), z=[1] * (2 * n),
+    control = Control(x0=([1, -1, "1/2", 0] * n)[:n],
+                      **box_constraints(n=n, m=n, x=5, u="1/2", terminal="1/10"),
                       disturbance=Disturbance.box("1/20"),
                       input_cost=(np.eye(n) / 10).tolist())
     return qg.Problem(plant, structure, control=control)
 
 
-def straightforward(problem: qg.Problem) -> cp.Problem:
+def straightforward(problem):
+    import cvxpy as cp
+
+    from qigraph.synthesis import Stacked
+
     plant, structure, control = problem.plant, problem.structure, problem.control
     N, m, nw = structure.horizon, plant.m, plant.nw
     st = Stacked(plant, control, horizon=N)
@@ -66,33 +77,105 @@ def straightforward(problem: qg.Problem) -> cp.Problem:
     return cp.Problem(cp.Minimize(cost), cons)
 
 
-def measure(make) -> tuple[float, float, float]:
+def one(method: str, n: int, N: int) -> dict:
+    """One case in this process: timings in seconds, the optimum, the status."""
+    import warnings
+
+    import cvxpy  # noqa: F401 - imported before the clock starts, for every method
+    import scipy.sparse  # noqa: F401
+
+    import qigraph as qg
+    from qigraph.synthesis import build
+
+    warnings.simplefilter("ignore")
     start = time.perf_counter()
-    prob = make()
+    problem = chain_problem(n, N)
+    peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # noqa: E731 MB
+    if method == "qigraph":
+        r = qg.solve(problem, samples=1000, rng=0)
+        return {"build": r.build_seconds, "solve": r.solve_seconds, "check": r.check_seconds,
+                "total": time.perf_counter() - start, "cost": r.cost, "status": r.status,
+                "verified": r.verified, "variables": r.variables, "rss_mb": peak()}
+    if method == "explicit":
+        program = build(problem.plant, problem.structure, problem.control, explicit=True)
+        prob, variables = program.problem, program.variables
+    else:
+        prob = straightforward(problem)
+        variables = sum(v.size for v in prob.variables())
     built = time.perf_counter()
     prob.solve(solver="CLARABEL")
     done = time.perf_counter()
-    assert prob.status == "optimal", prob.status
-    return built - start, done - built, float(prob.value)
+    return {"build": built - start, "solve": done - built, "check": 0.0, "total": done - start,
+            "cost": prob.value, "status": prob.status, "verified": None, "variables": variables,
+            "rss_mb": peak()}
+
+
+def measure(method: str, n: int, N: int, *, memory_gb: float, timeout: float) -> dict:
+    """:func:`one` in a child process limited to ``memory_gb`` of address space."""
+    limit = int(memory_gb * 2 ** 30)
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    start = time.perf_counter()
+    try:
+        done = subprocess.run([sys.executable, __file__, "--one", method, str(n), str(N)],
+                              capture_output=True, text=True, timeout=timeout,
+                              preexec_fn=cap if method == "straightforward" else None)
+    except subprocess.TimeoutExpired:
+        return {"failed": f"> {timeout:.0f} s"}
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        tail = (done.stderr.strip().splitlines() or ["?"])[-1]
+        why = f"> {memory_gb:g} GB" if "MemoryError" in done.stderr or "Unable to allocate" \
+            in done.stderr or "bad_alloc" in done.stderr else tail[:60]
+        return {"failed": why}
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    out["wall"] = wall
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--horizons", type=int, nargs="+", default=[5, 10, 20])
+    parser.add_argument("--cases", nargs="+", default=list(DEFAULT_CASES), metavar="NxN",
+                        help="sizes n x N (default: the table of the docs)")
+    parser.add_argument("--methods", nargs="+", default=["qigraph", "explicit",
+                                                         "straightforward"])
+    parser.add_argument("--repeat", type=int, default=1, help="runs of qigraph per case")
+    parser.add_argument("--memory", type=float, default=4.0,
+                        help="GB of address space for the straightforward formulation")
+    parser.add_argument("--timeout", type=float, default=600.0)
+    parser.add_argument("--one", nargs=3, metavar=("METHOD", "n", "N"), help=argparse.SUPPRESS)
     args = parser.parse_args()
-    print(f"{'N':>3} {'nnz(S)':>7} | {'qigraph build':>13} {'solve':>7} {'total':>7} | "
-          f"{'straightforward build':>21} {'solve':>7} {'total':>7} | {'ratio':>6} | optimum")
-    for N in args.horizons:
-        problem = chain_problem(N)
-        plant, structure, control = problem.plant, problem.structure, problem.control
-        ours = measure(lambda: build(plant, structure, control).problem)  # noqa: B023
-        base = measure(lambda: straightforward(problem))  # noqa: B023
-        assert abs(ours[2] - base[2]) <= 1e-5 * max(1.0, abs(base[2])), (ours[2], base[2])
-        t_ours, t_base = ours[0] + ours[1], base[0] + base[1]
-        print(f"{N:>3} {int(structure.stacked().sum()):>7} | {ours[0]:>12.2f}s {ours[1]:>6.2f}s "
-              f"{t_ours:>6.2f}s | {base[0]:>20.2f}s {base[1]:>6.2f}s {t_base:>6.2f}s | "
-              f"{t_base / t_ours:>5.1f}x | {ours[2]:.6g}")
+    if args.one:
+        print(json.dumps(one(args.one[0], int(args.one[1]), int(args.one[2]))))
+        return
+    print("each case in its own process: RSS is its peak (ru_maxrss); wall includes start-up")
+    print(f"{'n':>3} {'N':>3} {'method':<16} {'variables':>9} {'build':>7} {'solve':>8} "
+          f"{'check':>6} {'total':>8} {'wall':>8} {'RSS MB':>7}  status, optimum")
+    for case in args.cases:
+        n, N = map(int, case.lower().split("x"))
+        reference = None
+        for method in args.methods:
+            runs = args.repeat if method == "qigraph" else 1
+            for _ in range(runs):
+                r = measure(method, n, N, memory_gb=args.memory, timeout=args.timeout)
+                if "failed" in r:
+                    print(f"{n:>3} {N:>3} {method:<16} {'':>9} {'':>7} {'':>8} {'':>6} "
+                          f"{'':>8} {'':>8} {'':>7}  did not finish: {r['failed']}")
+                    continue
+                if reference is None:
+                    reference = r["cost"]
+                elif r["cost"] is not None:
+                    assert abs(r["cost"] - reference) <= 1e-5 * max(1.0, abs(reference)), (
+                        method, r["cost"], reference)
+                flag = "" if r["verified"] in (None, True) else " NOT verified"
+                print(f"{n:>3} {N:>3} {method:<16} {r['variables']:>9} {r['build']:>6.2f}s "
+                      f"{r['solve']:>7.2f}s {r['check']:>5.2f}s {r['total']:>7.2f}s "
+                      f"{r['wall']:>7.2f}s {r['rss_mb']:>7.0f}  {r['status']}, "
+                      f"{r['cost']:.6g}{flag}", flush=True)
 
 
 if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     main()

@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 __all__ = ["ProofResult", "SCRIPTS", "Tally", "main_for"]
 
 SCRIPTS = ("lemma_binary", "theorem1", "corollary1", "lemma_encoding", "corollary2",
-           "example1", "proposition1")
-"""The proof scripts, in the paper's order."""
+           "example1", "proposition1", "sparsity_invariance")
+"""The proof scripts, in the paper's order (then the results qigraph adds: sparsity
+invariance, :mod:`qigraph.synthesis.invariance`)."""
 
 
 @dataclass(frozen=True)

@@ -171,7 +171,7 @@ def tubes(synthesis, *, ax=None, samples: int = 1000, rng=None, source: str | No
         a.set_ylabel(f"u[{j}]")
     for a in axes[:n + m]:
         a.xaxis.set_major_locator(MaxNLocator(integer=True))
-        a.set_xlim(0, N)
+        a.set_xlim(-0.25, N + 0.25)  # room for the terminal set's triangles at k = N
     for a in bottoms:
         a.set_xlabel("time step k")
     count = f"{samples} sampled w" + (f", seed {seed}" if seed is not None else "")
@@ -184,7 +184,7 @@ def tubes(synthesis, *, ax=None, samples: int = 1000, rng=None, source: str | No
     from matplotlib.layout_engine import ConstrainedLayoutEngine
 
     outside = isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine)
-    fig.legend(handles=handles, loc="outside upper center" if outside else "upper center",
+    fig.legend(handles=handles, loc="outside lower center" if outside else "lower center",
                ncol=2, fontsize="small", frameon=False)
     status = "optimal" if synthesis.verified else f"{synthesis.status}, NOT verified"
     head = f"{source}: " if source else ""

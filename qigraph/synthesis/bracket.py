@@ -129,7 +129,7 @@ def bracket(problem, **options) -> Bracket:
     >>> import qigraph as qg
     >>> b = bracket(qg.load("examples/synthesis-expected-cost.toml"), samples=10, rng=0)
     >>> b.qi, b.lower <= b.upper, b.tighter
-    (False, True, 'sparsity-invariance')
+    (False, True, 'subset')
     """
     from ..errors import InvalidInputError
     from ..qi import check

@@ -192,8 +192,10 @@ class Disturbance:
     @classmethod
     def box(cls, bound) -> Disturbance:
         """:math:`|w_k[i]| \\le` ``bound`` (a number, or one per component)."""
-        values = _vector(bound if isinstance(bound, list | tuple | np.ndarray) else [bound],
-                         "bound")
+        if isinstance(bound, list | tuple | np.ndarray):
+            values = _vector(bound, "bound")
+        else:
+            values = np.array([_number(bound, "bound")], dtype=object)
         if values.size == 0:
             raise InvalidInputError("bound", expected="a number or a vector", found="[]")
         _nonnegative(values, "bound")
@@ -503,10 +505,11 @@ def box_constraints(*, n: int, m: int, x=None, u=None, terminal=None) -> dict:
     def entries(value, key: str, size: int) -> np.ndarray:
         if isinstance(value, list | tuple | np.ndarray):
             out = _vector(value, key, length=size, what=f" (one per entry, {size})")
-        else:
-            out = np.array([_number(value, key)] * size, dtype=object)
-        _nonnegative(out if out.size else np.zeros(0, dtype=object), key)
-        return out
+            _nonnegative(out, key)
+            return out
+        x = _number(value, key)
+        _nonnegative(np.array([x], dtype=object), key)
+        return np.array([x] * size, dtype=object)
 
     out = {"U": np.zeros((0, n), dtype=object), "V": np.zeros((0, m), dtype=object),
            "b": np.zeros(0, dtype=object), "R": np.zeros((0, n), dtype=object),

@@ -147,15 +147,31 @@ def vertices(disturbance, *, N: int, nw: int) -> np.ndarray | None:
     return np.array([np.stack(c) for c in itertools.product(V, repeat=N)]).reshape(-1, N, nw)
 
 
+ENUMERATION_LIMIT = 20_000
+r"""A polytope whose :math:`\binom{q}{n_w}` square subsystems are at most this many has
+its vertices enumerated by solving each exactly; a larger one's come from qhull
+(``scipy.spatial.HalfspaceIntersection``) and are then made exact, each from its active
+rows."""
+
+
 def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
-    r"""The vertices of :math:`\{w : H_w w \le h_w\}`, exactly (Fractions), by solving
-    every square subsystem of active rows (python-flint): :math:`\binom{q}{n_w}` of them,
-    so small sets only.
+    r"""The vertices of :math:`\{w : H_w w \le h_w\}`, exactly (Fractions).
+
+    Small sets (:data:`ENUMERATION_LIMIT`): every square subsystem of rows is solved in
+    exact arithmetic (python-flint) and its solution kept when it satisfies every row.
+    Larger ones (a 40-row polytope in :math:`\mathbb R^6` has 3.8 million subsystems):
+    qhull finds the vertices in floating point from an interior point, and each is then
+    recomputed exactly from :math:`n_w` independent rows active at it and checked
+    exactly against every row.  Boundedness is decided exactly: the set (which contains
+    0) is bounded iff each :math:`\pm e_i` is a nonnegative combination of the rows of
+    :math:`H_w` (a certificate found by an LP and verified in exact arithmetic, or by
+    sympy's exact simplex when the LP finds none).
 
     Raises
     ------
     InvalidInputError
-        When the set is unbounded (its recession cone is not zero).
+        When the set is unbounded (its recession cone is not zero), or too degenerate
+        (empty interior) for qhull and too large to enumerate.
 
     Examples
     --------
@@ -170,45 +186,166 @@ def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
 def _polytope_vertices(H: tuple, h: tuple) -> np.ndarray:
     """:func:`polytope_vertices` on hashable rows, cached: a solve enumerates the set's
     vertices for the margin, the sampling and the vertex check."""
-    import flint
-    import sympy
+    import math
 
     q, nw = len(H), len(H[0])
-    Hs = sympy.Matrix(q, nw, [sympy.Rational(x.numerator, x.denominator) for r in H for x in r])
-    if not _bounded(Hs):
+    if not _bounded(H):
         raise InvalidInputError("disturbance", expected="a bounded polytope",
                                 found="an unbounded set {Hw w <= hw}")
-    Hf = flint.fmpq_mat(q, nw, [flint.fmpq(x.numerator, x.denominator) for r in H for x in r])
-    hf = [flint.fmpq(x.numerator, x.denominator) for x in h]
-    found = set()
-    for rows in itertools.combinations(range(q), nw):
-        M = flint.fmpq_mat(nw, nw, [Hf[i, j] for i in rows for j in range(nw)])
-        try:
-            x = M.solve(flint.fmpq_mat(nw, 1, [hf[i] for i in rows]))
-        except ZeroDivisionError:  # singular: these rows meet in no single point
-            continue
-        Hx = Hf * x
-        if all(Hx[i, 0] <= hf[i] for i in range(q)):
-            found.add(tuple(Fraction(int(x[i, 0].p), int(x[i, 0].q)) for i in range(nw)))
+    found = None
+    if math.comb(q, nw) > ENUMERATION_LIMIT:
+        found = _qhull_vertices(H, h)
+        if found is None:
+            raise InvalidInputError(
+                "disturbance", expected=f"a polytope with an interior, or at most "
+                f"{ENUMERATION_LIMIT} square subsystems (q choose n_w) to enumerate",
+                found=f"{q} rows in R^{nw} and an empty interior")
+    if found is None:
+        found = _enumerated_vertices(H, h)
     out = np.array(sorted(found), dtype=object).reshape(-1, nw)
     out.flags.writeable = False  # shared by every caller
     return out
 
 
-def _bounded(Hs) -> bool:
+def _flint_rows(H: tuple, h: tuple):
+    import flint
+
+    q, nw = len(H), len(H[0])
+    Hf = flint.fmpq_mat(q, nw, [flint.fmpq(x.numerator, x.denominator) for r in H for x in r])
+    hf = [flint.fmpq(x.numerator, x.denominator) for x in h]
+    return Hf, hf
+
+
+def _exact_point(Hf, hf, rows, nw: int):
+    """The exact solution of rows ``rows`` held with equality, if it is a point that
+    satisfies every row; else None."""
+    import flint
+
+    M = flint.fmpq_mat(nw, nw, [Hf[i, j] for i in rows for j in range(nw)])
+    try:
+        x = M.solve(flint.fmpq_mat(nw, 1, [hf[i] for i in rows]))
+    except ZeroDivisionError:  # singular: these rows meet in no single point
+        return None
+    Hx = Hf * x
+    if all(Hx[i, 0] <= hf[i] for i in range(Hf.nrows())):
+        return tuple(Fraction(int(x[i, 0].p), int(x[i, 0].q)) for i in range(nw))
+    return None
+
+
+def _enumerated_vertices(H: tuple, h: tuple) -> set:
+    q, nw = len(H), len(H[0])
+    Hf, hf = _flint_rows(H, h)
+    found = set()
+    for rows in itertools.combinations(range(q), nw):
+        point = _exact_point(Hf, hf, rows, nw)
+        if point is not None:
+            found.add(point)
+    return found
+
+
+def _qhull_vertices(H: tuple, h: tuple) -> set | None:
+    """qhull's vertices made exact, or None when the set has no interior (or qhull
+    fails)."""
+    import flint
+    from scipy.optimize import linprog
+    from scipy.spatial import HalfspaceIntersection
+
+    nw = len(H[0])
+    Hn = np.array([[float(x) for x in r] for r in H])
+    hn = np.array([float(x) for x in h])
+    norms = np.linalg.norm(Hn, axis=1)
+    # the Chebyshev centre: max r subject to H c + r |H_i| <= h
+    lp = linprog(np.r_[np.zeros(nw), -1.0], A_ub=np.c_[Hn, norms], b_ub=hn,
+                 bounds=[(None, None)] * nw + [(0, None)], method="highs")
+    if lp.status != 0 or lp.x[-1] <= 1e-9 * max(1.0, float(np.abs(hn).max())):
+        return None
+    try:
+        hull = HalfspaceIntersection(np.c_[Hn, -hn], lp.x[:nw])
+    except Exception:  # noqa: BLE001 - qhull's QhullError and its precision failures
+        return None
+    Hf, hf = _flint_rows(H, h)
+    scale = max(1.0, float(np.abs(hn).max()))
+    found = set()
+    for v in hull.intersections:
+        active = np.flatnonzero(np.abs(Hn @ v - hn) <= 1e-7 * scale * np.maximum(norms, 1.0))
+        # nw independent active rows, chosen exactly
+        chosen, rank = [], 0
+        for i in active:
+            trial = chosen + [int(i)]
+            M = flint.fmpq_mat(len(trial), nw, [Hf[r, j] for r in trial for j in range(nw)])
+            if M.rank() > rank:
+                chosen, rank = trial, rank + 1
+            if rank == nw:
+                break
+        point = _exact_point(Hf, hf, chosen, nw) if rank == nw else None
+        if point is None:
+            return None  # a float vertex that is no exact vertex: do not guess
+        found.add(point)
+    return found
+
+
+def _bounded(H: tuple) -> bool:
     r"""Whether :math:`\{w : H_w w \le h_w\}` (which contains 0) is bounded, exactly:
-    :math:`\max \pm w_i` over :math:`\{H_w w \le 0\}` is finite (zero) for every
-    :math:`i` (sympy's exact simplex)."""
+    :math:`\max \pm w_i` over :math:`\{H_w w \le 0\}` is finite for every :math:`i`,
+    i.e. :math:`\pm e_i = H_w^\top y` for some :math:`y \ge 0`.  An LP (HiGHS) proposes
+    each :math:`y`, exact arithmetic verifies it on its support; a direction without a
+    verified certificate is decided by sympy's exact simplex."""
+    for i in range(len(H[0])):
+        for sign in (1, -1):
+            if not _certified_direction(H, i, sign) and not _exact_direction(H, i, sign):
+                return False
+    return True
+
+
+def _certified_direction(H: tuple, i: int, sign: int) -> bool:
+    import flint
+    from scipy.optimize import linprog
+
+    q, nw = len(H), len(H[0])
+    Hn = np.array([[float(x) for x in r] for r in H])
+    target = np.zeros(nw)
+    target[i] = sign
+    lp = linprog(np.ones(q), A_eq=Hn.T, b_eq=target, bounds=[(0, None)] * q, method="highs")
+    if lp.status != 0:
+        return False
+    support = [int(j) for j in np.flatnonzero(lp.x > 1e-12)]
+    if not support:
+        return False
+    # exact: the columns H_J^T; solve H_J^T y = target on an independent subset of rows
+    A = flint.fmpq_mat(nw, len(support), [flint.fmpq(H[j][r].numerator, H[j][r].denominator)
+                                           for r in range(nw) for j in support])
+    b = flint.fmpq_mat(nw, 1, [flint.fmpq(int(target[r])) for r in range(nw)])
+    rows, rank = [], 0
+    for r in range(nw):
+        trial = rows + [r]
+        M = flint.fmpq_mat(len(trial), len(support), [A[t, c] for t in trial
+                                                       for c in range(len(support))])
+        if M.rank() > rank:
+            rows, rank = trial, rank + 1
+    if rank != len(support):
+        return False
+    M = flint.fmpq_mat(rank, rank, [A[t, c] for t in rows for c in range(rank)])
+    try:
+        y = M.solve(flint.fmpq_mat(rank, 1, [b[t, 0] for t in rows]))
+    except ZeroDivisionError:
+        return False
+    if any(y[c, 0] < 0 for c in range(rank)):
+        return False
+    return all(sum((A[r, c] * y[c, 0] for c in range(rank)), flint.fmpq(0)) == b[r, 0]
+               for r in range(nw))
+
+
+def _exact_direction(H: tuple, i: int, sign: int) -> bool:
+    import sympy
     from sympy import symbols
     from sympy.solvers.simplex import UnboundedLPError, lpmax
 
-    q, nw = Hs.shape
+    q, nw = len(H), len(H[0])
+    Hs = sympy.Matrix(q, nw, [sympy.Rational(x.numerator, x.denominator) for r in H for x in r])
     w = symbols(f"w0:{nw}", real=True)
     cone = [sum(Hs[r, j] * w[j] for j in range(nw)) <= 0 for r in range(q)]
-    for i in range(nw):
-        for sign in (1, -1):
-            try:
-                lpmax(sign * w[i], cone)
-            except UnboundedLPError:
-                return False
+    try:
+        lpmax(sign * w[i], cone)
+    except UnboundedLPError:
+        return False
     return True

@@ -44,6 +44,14 @@ containment is a preorder, so :math:`R` is reflexive and transitive, and
 :math:`\mathbf S R \le \mathbf S` by construction.  ``proofs/sparsity_invariance.py``
 checks the claim for every :math:`\mathbf Q` of the restriction, symbolically, on every
 small case.
+
+**A QI structure loses nothing.**  If :math:`\mathbf S` is QI, :math:`\mathbf S(a, i) = 1`
+and :math:`(\boldsymbol\Delta \mathbf S)(i, j) = 1` give :math:`(\mathbf S
+\boldsymbol\Delta \mathbf S)(a, j) = 1`, so :math:`\mathbf S(a, j) = 1`: hence
+:math:`\boldsymbol\Delta \mathbf S \le R` and every :math:`\mathbf Q \in
+\mathrm{Sparse}(\mathbf S)` is in the restriction.  The restriction extends the QI
+program to every structure; for a QI one :func:`~qigraph.synthesis.solve` solves the
+structure plainly (the same program, without the redundant equalities) and says so.
 """
 
 from __future__ import annotations

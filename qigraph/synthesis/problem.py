@@ -465,7 +465,7 @@ def _seconds(value, key: str) -> float | None:
 
 
 def _check_arguments(problem, *, solver, relax, restrict, samples, rng, all_vertices,
-                     time_limit, solver_options, verbose, progress):
+                     time_limit, solver_options, verbose, progress, objective=None):
     """Every argument of :func:`solve` checked before any work (InvalidInputError)."""
     import cvxpy as cp
 
@@ -498,6 +498,9 @@ def _check_arguments(problem, *, solver, relax, restrict, samples, rng, all_vert
         raise InvalidInputError("relax", expected="relax or restrict, not both",
                                 found=f"relax={relax!r}, restrict={restrict!r}")
     _count(samples, "samples", minimum=0, maximum=MAX_SAMPLES)
+    if objective is not None and not callable(objective):
+        raise InvalidInputError("objective", expected="None or a callable objective(x, u)",
+                                found=type(objective).__name__)
     if rng is not None and not isinstance(rng, np.random.Generator):
         resolve_rng(rng)  # a bad seed is refused before the solver runs, not after
     for key, value in (("all_vertices", all_vertices), ("verbose", verbose),
@@ -590,7 +593,7 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
     limit = _check_arguments(problem, solver=solver, relax=relax, restrict=restrict,
                              samples=samples, rng=rng, all_vertices=all_vertices,
                              time_limit=time_limit, solver_options=solver_options,
-                             verbose=verbose, progress=progress)
+                             verbose=verbose, progress=progress, objective=objective)
     control = problem.control
     if control.disturbance.kind == "polytope":  # sampling and vertices need it bounded
         try:

@@ -93,8 +93,7 @@ def summary(result, *, source: str | None = None) -> str:
     lines.append(_structure_line(result))
     counts = result.counts
     lines.append(f"  {result.variables} variables ({counts.get('free entries', 0)} free entries "
-                 f"of Q), solver {result.solver}, {result.build_seconds:.2f} s to build, "
-                 f"{result.solve_seconds:.2f} s to solve")
+                 f"of Q), solver {result.solver}")
     e = result.expected
     if e is not None:
         lines.append(f"  expected cost E[J]: {result.cost:.6g} programmed, {e.value:.6g} for "
