@@ -9,8 +9,10 @@ terminal state; box disturbance |w_k[i]| <= 1/20; quadratic cost (input weight 1
 The input and terminal bounds are active at the optimum.
 
 * ``qigraph``: ``qg.solve(problem, samples=1000, rng=0)`` (the sparse formulation of
-  ``qigraph.synthesis.formulation``), with its timings split into build, solve (cvxpy
-  and Clarabel) and check;
+  ``qigraph.synthesis.formulation``, with row generation above 400 robust rows), with
+  its timings split into build, solve (cvxpy and Clarabel, summed over the rounds) and
+  check;
+* ``all-rows``: the same with ``rows="all"``: every robust row in one program;
 * ``explicit``: the same sparse program with every free entry of Q a variable (the
   ``explicit=True`` form), solved by cvxpy and Clarabel;
 * ``straightforward``: Q a full m(N+1) x p(N+1) variable with ``Q = 0`` outside S as
@@ -91,11 +93,14 @@ def one(method: str, n: int, N: int) -> dict:
     start = time.perf_counter()
     problem = chain_problem(n, N)
     peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # noqa: E731 MB
-    if method == "qigraph":
-        r = qg.solve(problem, samples=1000, rng=0)
+    if method in ("qigraph", "all-rows"):
+        r = qg.solve(problem, samples=1000, rng=0,
+                     rows="auto" if method == "qigraph" else "all")
         return {"build": r.build_seconds, "solve": r.solve_seconds, "check": r.check_seconds,
                 "total": time.perf_counter() - start, "cost": r.cost, "status": r.status,
-                "verified": r.verified, "variables": r.variables, "rss_mb": peak()}
+                "verified": r.verified, "variables": r.variables, "rss_mb": peak(),
+                "rows": f"{r.counts['robust rows']}/{r.counts['all robust rows']}",
+                "rounds": r.rounds}
     if method == "explicit":
         program = build(problem.plant, problem.structure, problem.control, explicit=True)
         prob, variables = program.problem, program.variables
@@ -139,8 +144,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="+", default=list(DEFAULT_CASES), metavar="NxN",
                         help="sizes n x N (default: the table of the docs)")
-    parser.add_argument("--methods", nargs="+", default=["qigraph", "explicit",
-                                                         "straightforward"])
+    parser.add_argument("--methods", nargs="+", default=["qigraph", "all-rows", "explicit",
+                                                         "straightforward"],
+                        help="qigraph, all-rows, explicit, straightforward")
     parser.add_argument("--repeat", type=int, default=1, help="runs of qigraph per case")
     parser.add_argument("--memory", type=float, default=4.0,
                         help="GB of address space for the straightforward formulation")
@@ -157,7 +163,7 @@ def main() -> None:
         n, N = map(int, case.lower().split("x"))
         reference = None
         for method in args.methods:
-            runs = args.repeat if method == "qigraph" else 1
+            runs = args.repeat if method in ("qigraph", "all-rows") else 1
             for _ in range(runs):
                 r = measure(method, n, N, memory_gb=args.memory, timeout=args.timeout)
                 if "failed" in r:
@@ -170,6 +176,8 @@ def main() -> None:
                     assert abs(r["cost"] - reference) <= 1e-5 * max(1.0, abs(reference)), (
                         method, r["cost"], reference)
                 flag = "" if r["verified"] in (None, True) else " NOT verified"
+                if "rows" in r:
+                    flag += f" ({r['rows']} rows, {r['rounds']} round{'s' * (r['rounds'] > 1)})"
                 print(f"{n:>3} {N:>3} {method:<16} {r['variables']:>9} {r['build']:>6.2f}s "
                       f"{r['solve']:>7.2f}s {r['check']:>5.2f}s {r['total']:>7.2f}s "
                       f"{r['wall']:>7.2f}s {r['rss_mb']:>7.0f}  {r['status']}, "

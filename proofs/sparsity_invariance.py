@@ -56,11 +56,12 @@ from . import _definition as D
 
 __all__ = ["run", "column_containment", "restriction_basis", "SIZES_QUICK", "SIZES_FULL"]
 
-SIZES_QUICK = (((1, 1, 2), (-1, 0, 1)), ((1, 1, 3), (-1, 0, 1)), ((1, 2, 2), (0, 1)),
+SIZES_QUICK = (((1, 1, 2), (-1, 0, 1)), ((1, 1, 3), (0, 1)), ((1, 2, 2), (0, 1)),
                ((2, 1, 2), (0, 1)))
 """``((m, p, N), values of the Markov parameters' entries)`` of the CI profile."""
 
-SIZES_FULL = SIZES_QUICK + (((1, 1, 3), (-1, 0, 1, 2)), ((1, 2, 2), (-1, 0, 1)),
+SIZES_FULL = SIZES_QUICK + (((1, 1, 3), (-1, 0, 1)), ((1, 1, 3), (-1, 0, 1, 2)),
+                            ((1, 2, 2), (-1, 0, 1)),
                             ((2, 1, 2), (-1, 0, 1)), ((1, 1, 4), (0, 1)), ((1, 3, 2), (0, 1)),
                             ((3, 1, 2), (0, 1)))
 

@@ -128,6 +128,7 @@ EXAMPLE_VERDICTS = [
     ("time-varying-delays-chain.toml", True, True),
     ("synthesis-chain.toml", True, True),
     ("synthesis-not-qi.toml", False, False),
+    ("synthesis-expected-cost.toml", False, False),
 ]
 """Every bundled example with its verdict in exact and in structural arithmetic."""
 

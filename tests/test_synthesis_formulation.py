@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
@@ -181,3 +181,38 @@ def test_sparsity_invariance_can_beat_an_infeasible_subset():
     assert b.results["sparsity-invariance"].verified and b.tighter == "sparsity-invariance"
     assert b.lower <= b.upper
     assert "sparsity invariance is the tighter restriction" in b.summary()
+
+
+def _generated(seed: int) -> qg.Problem:
+    """A random three-state, two-input plant with box bounds (the closure of a random
+    sensing structure, N = 4): small, so that both ways of choosing rows run fast."""
+    rng = np.random.default_rng(seed)
+    n, m = 3, 2
+    plant = qg.Plant(rng.integers(-1, 2, size=(n, n)).tolist(),
+                     rng.integers(-1, 2, size=(n, m)).tolist())
+    structure = qg.closure(plant, qg.sensing(rng.integers(0, 2, size=(m, n)).tolist(), horizon=4))
+    rows = qg.synthesis.box_constraints(
+        n=n, m=m, x=Fraction(int(rng.choice([2, 3, 4])), 2),
+        u=Fraction(int(rng.choice([1, 2, 4])), 2), terminal=Fraction(int(rng.choice([1, 2, 6])), 2))
+    control = Control(x0=[Fraction(int(x), 2) for x in rng.choice([0, 1, -1], size=n)], **rows,
+                      disturbance=Disturbance.box(Fraction(int(rng.choice([1, 2, 3])), 10)))
+    return qg.Problem(plant, structure, control=control)
+
+
+@settings(max_examples=examples(15), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10 ** 6))
+@example(13)  # two rounds, optimal
+@example(3)  # two rounds, infeasible in the second: infeasible with every row
+def test_row_generation_reaches_the_optimum_of_every_row(seed):
+    problem = _generated(seed)
+    every = qg.solve(problem, rows="all", samples=5, rng=0)
+    generated = qg.solve(problem, rows="generate", samples=5, rng=0)
+    event(f"rounds {generated.rounds}")
+    assert generated.status == every.status
+    if every.solved:
+        assert generated.verified == every.verified
+        assert generated.cost == pytest.approx(every.cost, rel=1e-6, abs=1e-8)
+        assert generated.margin >= -1e-6  # every row, in the worst case
+    else:  # the rows that cannot hold come from the least-violation program of every row
+        assert [r.row for r in generated.infeasible] == [r.row for r in every.infeasible]

@@ -28,7 +28,7 @@ from ..errors import InvalidInputError, require_keys, require_table
 from ..rational import as_fraction, format_rational
 
 __all__ = ["Control", "Disturbance", "DISTURBANCE_TYPES", "is_psd", "box_constraints",
-           "FLOAT_RANGE"]
+           "show", "FLOAT_RANGE"]
 
 FLOAT_RANGE = "a number within floating-point range (|x| <= 1.8e308) for the solver"
 """What every number of ``[control]`` must be (the solver's arithmetic is floating point)."""

@@ -71,8 +71,8 @@ class Formulation:
         z_{t_c} \ge \|X_c z\|_2 \ \text{(a ball's cones)},
 
     whose first :attr:`robust_rows` inequality rows are the stacked robust constraints
-    :math:`F \mathbf v + \max_{\mathbf w}(F \mathbf Q \mathbf P + G) \mathbf w \le c`,
-    row for row.
+    :math:`F \mathbf v + \max_{\mathbf w}(F \mathbf Q \mathbf P + G) \mathbf w \le c`
+    (those of :attr:`robust_index`), row for row.
 
     Attributes
     ----------
@@ -93,7 +93,9 @@ class Formulation:
     A_eq, A_in : scipy.sparse.csr_matrix
     b_eq, b_in : numpy.ndarray
     robust_rows : int
-        :math:`Ns + r`.
+        The robust rows in the program: :math:`Ns + r`, or fewer with ``rows``.
+    robust_index : numpy.ndarray
+        Which stacked rows they are, in order.
     cones : tuple or None
         For a ball, ``(heads, X)``: the indices in :math:`z` of the cones' heads, and a
         sparse matrix whose rows, :math:`n_w` at a time, are the cones' bodies.
@@ -114,6 +116,7 @@ class Formulation:
     cones: tuple | None = None
     counts: dict = field(default_factory=dict)
     recovery: object = None
+    robust_index: np.ndarray | None = None
 
     def Q(self, z: np.ndarray) -> np.ndarray:
         r"""The stacked :math:`\mathbf Q` of a solution :math:`z`: the entries in ``q``
@@ -158,6 +161,16 @@ class _Block:
         """Row ``rows[i]`` gets ``scale`` times row ``i`` of the sparse ``M``."""
         coo = M.tocoo()
         self.add(np.asarray(rows)[coo.row], coo.col + col_offset, scale * coo.data)
+
+    def take(self, rows: np.ndarray) -> _Block:
+        """Rows ``rows`` only, renumbered in that order."""
+        out = _Block(rows.size, self.rhs[rows])
+        where = np.full(self.count, -1, dtype=np.int64)
+        where[rows] = np.arange(rows.size)
+        for r, c, v in zip(self._r, self._c, self._v, strict=True):
+            keep = where[r] >= 0
+            out.add(where[r][keep], c[keep], v[keep])
+        return out
 
     def without_empty_rows(self) -> _Block:
         """The same rows less those that hold no term (``0 = 0``)."""
@@ -224,7 +237,7 @@ def directions(M: np.ndarray, *, symmetric: bool) -> list[tuple[np.ndarray, list
 
 def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
               restriction: tuple | None = None, elastic: bool = False,
-              explicit: bool = False) -> Formulation:
+              explicit: bool = False, rows: np.ndarray | None = None) -> Formulation:
     r"""The sparse matrices of Problem 2 (see the module's text).
 
     Parameters
@@ -248,6 +261,9 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
         Make every free entry of :math:`\mathbf Q` a variable (as a restriction does),
         instead of leaving those that act through :math:`C` alone to
         :math:`\lambda` (the same program, larger; for tests).
+    rows : numpy.ndarray of bool, ``(Ns + r,)``, optional
+        Only these robust rows (row generation, :func:`~qigraph.synthesis.solve`); by
+        default all.
 
     Returns
     -------
@@ -407,14 +423,19 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     final = directions(np.asarray(control.R, dtype=object).reshape(r, n), symmetric=symmetric)
     parts, tables, count = [], [], 0
     whole = dist.kind != "box"  # a ball or a polytope needs each block a_{i,l} whole
+    wanted = np.ones(s * N + r, dtype=bool) if rows is None else np.asarray(rows, dtype=bool)
     for kind, groups in (("path", path), ("terminal", final)):
-        for direction, members in groups:
+        for direction, everyone in groups:
             for k in (range(N) if kind == "path" else (N,)):
-                rows, labels = _coefficients(
+                members = [(rho, sigma) for rho, sigma in everyone
+                           if wanted[k * s + rho if kind == "path" else N * s + rho]]
+                if not members:
+                    continue
+                block_rows, labels = _coefficients(
                     direction, k=k, N=N, n=n, nw=nw, x_col=x_col, u_index=u_index, Mu=Mu,
                     inputs=kind == "path", whole=whole, cols=fixed)
                 tables.append((kind, members, k, count, labels))
-                parts.append(rows)
+                parts.append(block_rows)
                 count += labels.size
     Coef = sp.vstack(parts, format="csr") if parts else sp.csr_matrix((0, fixed))
 
@@ -468,13 +489,14 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
                 robust.rhs[row] = zt[rho]
                 nz = np.flatnonzero(R[rho])
                 robust.add(np.full(nz.size, row), xs.start + (N - 1) * n + nz, R[rho, nz])
-    inequalities = [robust]
     equalities.append(totals)
     if elastic:
         robust.add(np.arange(rows_total), exc.start + np.arange(rows_total), -1.0)
         blk = _Block(rows_total)
         blk.add(np.arange(rows_total), exc.start + np.arange(rows_total), -1.0)
-        inequalities.append(blk)
+    robust_index = np.flatnonzero(wanted)
+    robust = robust.take(robust_index)  # the rows left out hold no term, but their b
+    inequalities = [robust] + ([blk] if elastic else [])
     cones = None
     if dist.kind == "box" and count:  # coef - t <= 0 and -coef - t <= 0
         for sign in (1.0, -1.0):
@@ -509,6 +531,7 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     P, constant = _cost(control, covariance, N=N, n=n, m=m, nw=nw, size=size, segments=segments,
                         xP=xP, uP=uP, Mu=Mu, x0=x0)
     counts = {"free entries": int(rows_q.size), "variables of Q": int(kq.size),
+              "robust rows": int(robust_index.size), "all robust rows": int(rows_total),
               "responses": (ls.stop - ls.start) + (us.stop - us.start) + (px.stop - px.start),
               "supports": sup.stop - sup.start, "equalities": A_eq.shape[0],
               "inequalities": A_in.shape[0]}
@@ -516,7 +539,8 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
                     lamP=lamP, A=A, C=C, q_pos=q_pos, groups=tuple(recovery), m=m, p=p)
     return Formulation(size=size, segments=segments, entries=entries, P=P,
                        constant=constant, A_eq=A_eq, b_eq=b_eq, A_in=A_in, b_in=b_in,
-                       robust_rows=rows_total, cones=cones, counts=counts, recovery=rec)
+                       robust_rows=robust_index.size, cones=cones, counts=counts, recovery=rec,
+                       robust_index=robust_index)
 
 
 def _live_disturbances(dist, nw: int) -> np.ndarray:

@@ -54,7 +54,13 @@ from .stacked import Stacked
 
 __all__ = ["solve", "build", "robust_slack", "Program", "Synthesis", "NotQIError", "InfeasibleRow",
            "RELAXATIONS", "RESTRICTIONS", "SPARSITY_TOL", "FEASIBILITY_TOL", "DISPLAY_TOL",
-           "DEFAULT_SOLVER", "TIME_LIMIT_OPTIONS"]
+           "DEFAULT_SOLVER", "TIME_LIMIT_OPTIONS", "ROWS", "ROW_GENERATION_ROWS",
+           "ROW_GENERATION_ROUNDS", "NEAR"]
+
+ROWS = ("auto", "all", "generate")
+"""How :func:`solve` chooses the robust rows of its program: ``"all"`` at once,
+``"generate"`` by row generation, ``"auto"`` by generation above
+:data:`ROW_GENERATION_ROWS` rows."""
 
 DEFAULT_SOLVER = "CLARABEL"
 """The cvxpy solver used unless another is named."""
@@ -87,6 +93,20 @@ in the structure, possibly suboptimal."""
 TIME_LIMIT_OPTIONS = {"CLARABEL": "time_limit", "SCS": "time_limit_secs",
                       "OSQP": "time_limit", "HIGHS": "time_limit"}
 """The option through which each solver takes a time limit in seconds."""
+
+ROW_GENERATION_ROWS = 400
+r"""Problems with more robust rows (:math:`Ns + r`) than this are solved by row
+generation (:func:`solve`, ``rows="generate"``): the rows whose constraint can be near
+active first, the others added when the solution violates them."""
+
+ROW_GENERATION_ROUNDS = 4
+"""Rounds of row generation before the program with every row is solved instead."""
+
+NEAR = 0.2
+r"""A row enters row generation's first program when its disturbance-free slack, less
+the part of its support that no controller can change, is below this times
+:math:`\max(1, |b_i|)` (its own bound); after a round, a row left out enters when its
+worst-case slack at the solution is below a fifth of that."""
 
 
 class NotQIError(QIGraphError, ValueError):
@@ -170,7 +190,8 @@ class Program:
 
 def build(plant, structure, control, *, objective: Callable | None = None,
           elastic: bool = False, stacked: Stacked | None = None,
-          restriction: np.ndarray | None = None, explicit: bool = False) -> Program:
+          restriction: np.ndarray | None = None, explicit: bool = False,
+          rows: np.ndarray | None = None) -> Program:
     r"""Build Problem 2 for a structure (QI or not: :func:`solve` checks, this does not).
 
     Parameters
@@ -195,6 +216,8 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     explicit : bool
         Every free entry of :math:`\mathbf Q` a variable
         (:func:`~qigraph.synthesis.formulation.formulate`).
+    rows : numpy.ndarray of bool, optional
+        Only these robust rows (row generation); by default all.
 
     Returns
     -------
@@ -216,7 +239,7 @@ def build(plant, structure, control, *, objective: Callable | None = None,
     pair = None if restriction is None else (np.asarray(restriction, dtype=bool), st.CB)
     f = formulate(plant, control, structure.stacked(), horizon=N,
                   covariance=control.covariance, restriction=pair, elastic=elastic,
-                  explicit=explicit)
+                  explicit=explicit, rows=rows)
     z = cp.Variable(f.size, name="z")
     constraints = []
     if f.A_eq.shape[0]:
@@ -282,9 +305,10 @@ class Synthesis:
         ``"user_limit"``, ...; ``"solver_error"`` when the solver failed.
     verified : bool
         The honest verdict: status ``"optimal"``, :math:`\mathbf L` within
-        :data:`SPARSITY_TOL` of its structure, and every constraint holding in the
-        simulated closed loop within :data:`FEASIBILITY_TOL`.  Only then is ``cost`` the
-        optimum (of the structure solved in).
+        :data:`SPARSITY_TOL` of its structure, and every constraint holding within
+        :data:`FEASIBILITY_TOL` both in the worst case computed from the stacked matrices
+        (``margin``) and in the simulated closed loop (``slack``).  Only then is ``cost``
+        the optimum (of the structure solved in).
     cost : float or None
         The programmed optimal value: :math:`J` on the disturbance-free trajectory, or
         :math:`\mathbb E[J]` with a covariance (a lower bound on the structure's when
@@ -333,6 +357,9 @@ class Synthesis:
         The time limit given, in seconds.
     time_limit_reached : bool
     build_seconds, solve_seconds, check_seconds : float
+        Summed over the rounds of row generation.
+    rounds : int
+        Programs solved (more than one with row generation).
     variables : int
         Scalar variables of the program.
     counts : dict
@@ -367,6 +394,7 @@ class Synthesis:
     build_seconds: float = 0.0
     solve_seconds: float = 0.0
     check_seconds: float = 0.0
+    rounds: int = 1
     variables: int = 0
     counts: dict = field(default_factory=dict)
 
@@ -430,7 +458,8 @@ class Synthesis:
                "warnings": list(self.warnings), "time_limit": self.time_limit,
                "time_limit_reached": self.time_limit_reached,
                "build_seconds": self.build_seconds, "solve_seconds": self.solve_seconds,
-               "check_seconds": self.check_seconds, "variables": self.variables,
+               "check_seconds": self.check_seconds, "rounds": self.rounds,
+               "variables": self.variables,
                "counts": dict(self.counts),
                "infeasible": [r.to_dict() for r in self.infeasible]}
         out.update(self.slack.to_dict() if self.slack else
@@ -523,7 +552,7 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
           restrict: str | None = None, objective: Callable | None = None,
           samples: int = 1000, rng=None, all_vertices: bool = True,
           time_limit: float | None = None, solver_options: Mapping | None = None,
-          verbose: bool = False, progress: bool = False) -> Synthesis:
+          verbose: bool = False, progress: bool = False, rows: str = "auto") -> Synthesis:
     r"""Solve Problem 2 for a :class:`qigraph.Problem` with a ``control`` and map the
     solution to the structured output feedback :math:`\mathbf u = \mathbf L \mathbf y +
     \mathbf g`; then check it in closed loop.
@@ -563,6 +592,15 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
         Let the solver print its log.
     progress : bool
         A progress bar on standard error (:mod:`qigraph.progress`).
+    rows : {"auto", "all", "generate"}
+        The robust rows of the program (:data:`ROWS`).  Row generation solves with the
+        rows that can be near active (:data:`NEAR`), checks every row at the solution in
+        the worst case (from the stacked matrices), adds those it violates and solves
+        again, at most :data:`ROW_GENERATION_ROUNDS` times before taking every row.  The
+        last program is a relaxation whose optimum satisfies every row, so it is the
+        optimum of the whole: the same answer, from smaller programs (rows far from
+        active, such as generous state bounds, are what make large programs slow to
+        factorize).
 
     Returns
     -------
@@ -594,6 +632,9 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
                              samples=samples, rng=rng, all_vertices=all_vertices,
                              time_limit=time_limit, solver_options=solver_options,
                              verbose=verbose, progress=progress, objective=objective)
+    if rows not in ROWS:
+        raise InvalidInputError("rows", expected="one of " + ", ".join(ROWS),
+                                found=repr(rows)[:40])
     control = problem.control
     if control.disturbance.kind == "polytope":  # sampling and vertices need it bounded
         try:
@@ -623,21 +664,33 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
                     "needed: its optimum is the global one)")
             relax = restrict = None
         tick(1)
-        program = build(plant, structure, control, objective=objective, restriction=R)
-        tick(1)
+        st = Stacked(plant, control, horizon=structure.horizon)
+        st.numeric("F")  # powers of A beyond floating point are refused here, once
+        mask = None
+        if rows == "generate" or (rows == "auto" and st.rows > ROW_GENERATION_ROWS):
+            mask = _near_rows(structure, control, st, solver=solver)
         options = dict(solver_options or {})
-        if limit is not None:
-            options[TIME_LIMIT_OPTIONS[solver]] = limit
-        status, message, caught, seconds = _run(program.problem, solver=solver,
-                                                options=options, verbose=verbose,
-                                                refresh=tick if progress else None)
+        rounds, built, seconds, caught = 0, 0.0, 0.0, ()
+        while True:
+            program = build(plant, structure, control, objective=objective, restriction=R,
+                            stacked=st, rows=mask)
+            if limit is not None:
+                options[TIME_LIMIT_OPTIONS[solver]] = max(limit - seconds, 1e-3)
+            status, message, lines, spent = _run(program.problem, solver=solver,
+                                                 options=options, verbose=verbose,
+                                                 refresh=tick if progress else None)
+            rounds, built, seconds = rounds + 1, built + program.build_seconds, seconds + spent
+            caught += tuple(x for x in lines if x not in caught)
+            mask = _more_rows(mask, program, control, st, status=status, rounds=rounds)
+            if mask is None:
+                break
         tick(1)
         common = dict(problem=problem, structure=structure, relaxation=relax,
                       restriction=restrict, note=note, solver=solver,
                       solver_message=message, warnings=caught, time_limit=limit,
                       time_limit_reached=bool(limit is not None and status == cp.USER_LIMIT
                                               and seconds >= 0.9 * limit),
-                      build_seconds=program.build_seconds, solve_seconds=seconds,
+                      build_seconds=built, solve_seconds=seconds, rounds=rounds,
                       variables=program.variables, counts=dict(program.formulation.counts))
         value = program.z.value
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or value is None \
@@ -649,7 +702,6 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
             return Synthesis(status=status, cost=None, L=None, g=None, Q=None, v=None,
                              infeasible=infeasible, **common)
         start = time.perf_counter()
-        st = program.stacked
         Q, v = program.Q(), program.v_stacked()
         CB, CA = st.numeric("CB"), st.numeric("CA")
         L_raw = maps.q_to_l(Q, CB)
@@ -665,19 +717,95 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
         if control.covariance is not None:
             exact = expected_cost(plant, control, L=L, g=g, horizon=N,
                                   covariance=control.covariance)
+            stream = rng if slack.seed is None else np.random.default_rng([slack.seed, 1])
             mean = sampled_cost(plant, control, L=L, g=g, horizon=N, samples=samples,
-                                rng=slack.seed if slack.seed is not None else rng)
+                                rng=stream)  # its own stream, apart from the slack's
             expected = CostReport(value=exact.value, nominal=nominal, mean=mean[0],
                                   standard_error=mean[1], samples=samples)
         margin = float(robust_slack(control, st, Q=Q, v=v).min()) if st.rows else np.inf
         sparsity_ok = residual <= SPARSITY_TOL * max(1.0, float(np.abs(L).max()))
-        verified = bool(status == cp.OPTIMAL and sparsity_ok
+        verified = bool(status == cp.OPTIMAL and sparsity_ok and margin >= -FEASIBILITY_TOL
                         and slack.worst >= -FEASIBILITY_TOL)
         tick(1)
         return Synthesis(status=status, cost=float(program.problem.value), L=L, g=g, Q=Q,
                          v=v, verified=verified, nominal_cost=nominal, expected=expected,
                          margin=margin, sparsity_residual=residual, sparsity_ok=sparsity_ok,
                          slack=slack, check_seconds=time.perf_counter() - start, **common)
+
+
+def _near_rows(structure, control, st: Stacked, *, solver: str) -> np.ndarray | None:
+    r"""Row generation's first rows: those whose disturbance-free slack at the
+    disturbance-free optimum, less the part of their support that no :math:`\mathbf Q
+    \in \mathrm{Sparse}(\mathbf S)` can change, is below :data:`NEAR` times
+    :math:`\max(1, |b_i|)`.  None (every row) when that small program fails.  A guess
+    only: the rounds that follow make the answer exact whatever it is."""
+    import warnings
+
+    import cvxpy as cp
+    import scipy.sparse as sp
+
+    from .disturbance import support_value
+
+    N, m = st.horizon, st.plant.m
+    nw = st.plant.nw
+    F, G, P, c = (st.numeric(k) for k in ("F", "G", "P", "c"))
+    Ax, Bx = st.numeric("A"), st.numeric("B")
+    v = cp.Variable(m * N)
+    x = Ax @ control.x0.astype(float) + Bx[:, :m * N] @ v
+
+    Qx = sp.block_diag([control.state_cost.astype(float)] * N
+                       + [control.terminal_cost.astype(float)], format="csc")
+    Qu = sp.block_diag([control.input_cost.astype(float)] * N, format="csc")
+    nominal = cp.Problem(cp.Minimize(cp.quad_form(x, Qx, assume_PSD=True)
+                                     + cp.quad_form(v, Qu, assume_PSD=True)),
+                         [F[:, :m * N] @ v <= c])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            nominal.solve(solver=solver)
+        except cp.SolverError:
+            return None
+    if nominal.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or v.value is None:
+        return None
+    slack = c - F[:, :m * N] @ v.value
+    unavoidable = np.zeros(st.rows)
+    if nw and control.disturbance.kind != "polytope":  # a lower bound on box and ball
+        cw = N * nw
+        reach = (np.abs(F) > 0).astype(np.float32) @ structure.stacked().astype(np.float32)
+        reach = (reach > 0).astype(np.float32) @ (np.abs(P[:, :cw]) > 0).astype(np.float32)
+        fixed = np.where(reach > 0, 0.0, G[:, :cw]).reshape(st.rows, N, nw)
+        unavoidable = support_value(control.disturbance, fixed)
+    near = slack - unavoidable < NEAR * _bound_scale(control, N)
+    return None if near.all() else near
+
+
+def _bound_scale(control, N: int) -> np.ndarray:
+    r""":math:`\max(1, |b_i|)` per stacked row (:math:`|z_i|` for the terminal rows): the
+    size of each constraint's own bound (not of :math:`c`, which also holds
+    :math:`U A^k x_0`)."""
+    bounds = np.concatenate([np.tile(control.b.astype(float), N), control.z.astype(float)])
+    return np.maximum(1.0, np.abs(bounds))
+
+
+def _more_rows(mask, program, control, st: Stacked, *, status: str, rounds: int):
+    """After a round of row generation: the next rows, or None to stop (every row was in
+    the program, the solve failed, or the solution keeps every row)."""
+    import cvxpy as cp
+
+    if mask is None:
+        return None
+    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or program.z.value is None:
+        # infeasible with fewer rows is infeasible with all; a failure is reported as is
+        return None
+    margin = robust_slack(control, st, Q=program.Q(), v=program.v_stacked())
+    scale = _bound_scale(control, st.horizon)
+    out = ~mask & (margin < -FEASIBILITY_TOL)
+    if not out.any():
+        return None
+    if rounds >= ROW_GENERATION_ROUNDS:
+        return np.ones_like(mask)
+    more = mask | out | (~mask & (margin < NEAR / 5 * scale))
+    return np.ones_like(mask) if more.all() else more
 
 
 def _run(problem, *, solver: str, options: dict, verbose: bool, refresh=None):

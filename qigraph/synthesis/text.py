@@ -94,6 +94,12 @@ def summary(result, *, source: str | None = None) -> str:
     counts = result.counts
     lines.append(f"  {result.variables} variables ({counts.get('free entries', 0)} free entries "
                  f"of Q), solver {result.solver}")
+    inside, every = counts.get("robust rows"), counts.get("all robust rows")
+    if inside is not None and every is not None and inside < every:
+        lines.append(f"  row generation: {inside} of {every} robust rows in the program "
+                     f"({plural(result.rounds, 'round', 'rounds')}); every other row holds at "
+                     "the solution in the worst case (the margin below), so this is the "
+                     "optimum with all of them")
     e = result.expected
     if e is not None:
         lines.append(f"  expected cost E[J]: {result.cost:.6g} programmed, {e.value:.6g} for "
@@ -107,7 +113,7 @@ def summary(result, *, source: str | None = None) -> str:
     over = f"{plural(sl.samples, 'sampled sequence', 'sampled sequences')} (seed {sl.seed})"
     if sl.vertices:
         over += f" and all {sl.vertices} vertices of W^{N}"
-    holds = ("every constraint holds" if sl.worst >= -FEASIBILITY_TOL
+    holds = ("every constraint holds" if min(sl.worst, result.margin) >= -FEASIBILITY_TOL
              else "a constraint is VIOLATED") + f" (tolerance {FEASIBILITY_TOL:g})"
     lines.append(f"  worst slack: {result.margin:.3g} programmed, {sl.worst:.3g} in closed loop "
                  f"over {over}: {holds}")
