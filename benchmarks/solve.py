@@ -4,9 +4,9 @@ the same inputs, each case in a process of its own (its time and peak memory).
 
 Plant: an n-state chain x^0 -> x^1 -> ... (A = I + 1/2 below the diagonal, B = C = D =
 I, n = m = p); structure: one step of delay per hop of distance, d(a, b) = |a - b| (QI);
-box constraints |x_k[i]| <= 5, |u_k[a]| <= 1/2 for k < N and |x_N[i]| <= 1/10 on the
-terminal state; box disturbance |w_k[i]| <= 1/20; quadratic cost (input weight 1/10).
-The input and terminal bounds are active at the optimum.
+box constraints |x_k[i]| <= 5, |u_k[a]| <= 1/2 (``--umax``) for k < N and |x_N[i]| <=
+1/10 on the terminal state; box disturbance |w_k[i]| <= 1/20; quadratic cost (input
+weight 1/10).  The first input bounds and the terminal bounds are active at the optimum.
 
 * ``qigraph``: ``qg.solve(problem, samples=1000, rng=0)`` (the sparse formulation of
   ``qigraph.synthesis.formulation``, with row generation above 400 robust rows), with
@@ -23,7 +23,10 @@ The input and terminal bounds are active at the optimum.
 Every optimum is printed; those that finish must agree.
 
 Run: ``python benchmarks/solve.py`` (the table of the docs), ``--cases 10x40`` for one
-size, ``--repeat 3`` to see the spread on a shared machine.
+size, ``--repeat 3`` to see the spread on a shared machine.  ``--write FILE n N`` writes
+the chain problem as a problem file, for the command line end to end:
+``python benchmarks/solve.py --write /tmp/chain.toml 10 40`` then
+``/usr/bin/time -v qigraph solve /tmp/chain.toml``.
 """
 
 from __future__ import annotations
@@ -41,7 +44,12 @@ import numpy as np
 DEFAULT_CASES = ("4x5", "4x10", "4x20", "10x10", "10x20", "10x40", "2x20", "6x20", "8x20")
 
 
-def chain_problem(n: int, N: int):
+UMAX = "1/2"
+"""The input bound |u_k[a]| <= UMAX (``--umax``; 1/5 makes the input bounds active along
+the whole horizon, a harder program: about three times the interior-point iterations)."""
+
+
+def chain_problem(n: int, N: int, umax: str | None = None):
     import qigraph as qg
     from qigraph.synthesis import Control, Disturbance, box_constraints
 
@@ -49,7 +57,7 @@ def chain_problem(n: int, N: int):
     plant = qg.Plant(A, np.eye(n, dtype=int))
     structure = qg.delays([[abs(a - b) for b in range(n)] for a in range(n)], horizon=N)
     control = Control(x0=([1, -1, "1/2", 0] * n)[:n],
-                      **box_constraints(n=n, m=n, x=5, u="1/2", terminal="1/10"),
+                      **box_constraints(n=n, m=n, x=5, u=umax or UMAX, terminal="1/10"),
                       disturbance=Disturbance.box("1/20"),
                       input_cost=(np.eye(n) / 10).tolist())
     return qg.Problem(plant, structure, control=control)
@@ -79,7 +87,7 @@ def straightforward(problem):
     return cp.Problem(cp.Minimize(cost), cons)
 
 
-def one(method: str, n: int, N: int) -> dict:
+def one(method: str, n: int, N: int, umax: str) -> dict:
     """One case in this process: timings in seconds, the optimum, the status."""
     import warnings
 
@@ -91,7 +99,7 @@ def one(method: str, n: int, N: int) -> dict:
 
     warnings.simplefilter("ignore")
     start = time.perf_counter()
-    problem = chain_problem(n, N)
+    problem = chain_problem(n, N, umax)
     peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # noqa: E731 MB
     if method in ("qigraph", "all-rows"):
         r = qg.solve(problem, samples=1000, rng=0,
@@ -115,7 +123,8 @@ def one(method: str, n: int, N: int) -> dict:
             "rss_mb": peak()}
 
 
-def measure(method: str, n: int, N: int, *, memory_gb: float, timeout: float) -> dict:
+def measure(method: str, n: int, N: int, *, umax: str, memory_gb: float, timeout: float
+            ) -> dict:
     """:func:`one` in a child process limited to ``memory_gb`` of address space."""
     limit = int(memory_gb * 2 ** 30)
 
@@ -124,7 +133,7 @@ def measure(method: str, n: int, N: int, *, memory_gb: float, timeout: float) ->
 
     start = time.perf_counter()
     try:
-        done = subprocess.run([sys.executable, __file__, "--one", method, str(n), str(N)],
+        done = subprocess.run([sys.executable, __file__, "--one", method, str(n), str(N), umax],
                               capture_output=True, text=True, timeout=timeout,
                               preexec_fn=cap if method == "straightforward" else None)
     except subprocess.TimeoutExpired:
@@ -151,10 +160,20 @@ def main() -> None:
     parser.add_argument("--memory", type=float, default=4.0,
                         help="GB of address space for the straightforward formulation")
     parser.add_argument("--timeout", type=float, default=600.0)
-    parser.add_argument("--one", nargs=3, metavar=("METHOD", "n", "N"), help=argparse.SUPPRESS)
+    parser.add_argument("--umax", default=UMAX, help=f"the input bound (default {UMAX})")
+    parser.add_argument("--one", nargs=4, metavar=("METHOD", "n", "N", "UMAX"),
+                        help=argparse.SUPPRESS)
+    parser.add_argument("--write", nargs=3, metavar=("FILE", "n", "N"),
+                        help="write the n-state chain with horizon N as a problem file")
     args = parser.parse_args()
+    if args.write:
+        import qigraph as qg
+
+        qg.dump(chain_problem(int(args.write[1]), int(args.write[2]), args.umax), args.write[0])
+        print(f"wrote {args.write[0]}")
+        return
     if args.one:
-        print(json.dumps(one(args.one[0], int(args.one[1]), int(args.one[2]))))
+        print(json.dumps(one(args.one[0], int(args.one[1]), int(args.one[2]), args.one[3])))
         return
     print("each case in its own process: RSS is its peak (ru_maxrss); wall includes start-up")
     print(f"{'n':>3} {'N':>3} {'method':<16} {'variables':>9} {'build':>7} {'solve':>8} "
@@ -165,14 +184,15 @@ def main() -> None:
         for method in args.methods:
             runs = args.repeat if method in ("qigraph", "all-rows") else 1
             for _ in range(runs):
-                r = measure(method, n, N, memory_gb=args.memory, timeout=args.timeout)
+                r = measure(method, n, N, umax=args.umax, memory_gb=args.memory,
+                            timeout=args.timeout)
                 if "failed" in r:
                     print(f"{n:>3} {N:>3} {method:<16} {'':>9} {'':>7} {'':>8} {'':>6} "
                           f"{'':>8} {'':>8} {'':>7}  did not finish: {r['failed']}")
                     continue
-                if reference is None:
+                if reference is None and r["cost"] is not None:
                     reference = r["cost"]
-                elif r["cost"] is not None:
+                elif r["cost"] is not None and reference is not None:
                     assert abs(r["cost"] - reference) <= 1e-5 * max(1.0, abs(reference)), (
                         method, r["cost"], reference)
                 flag = "" if r["verified"] in (None, True) else " NOT verified"
@@ -181,7 +201,8 @@ def main() -> None:
                 print(f"{n:>3} {N:>3} {method:<16} {r['variables']:>9} {r['build']:>6.2f}s "
                       f"{r['solve']:>7.2f}s {r['check']:>5.2f}s {r['total']:>7.2f}s "
                       f"{r['wall']:>7.2f}s {r['rss_mb']:>7.0f}  {r['status']}, "
-                      f"{r['cost']:.6g}{flag}", flush=True)
+                      f"{'no optimum' if r['cost'] is None else format(r['cost'], '.6g')}"
+                      f"{flag}", flush=True)
 
 
 if __name__ == "__main__":

@@ -71,10 +71,10 @@ def _disturbance_words(d) -> str:
 def _structure_words(result) -> str:
     s = result.problem.structure
     words = f"{s.kind} structure, N = {s.horizon}"
-    if result.relaxation:
-        words += f", solved in its QI {result.relaxation}"
-    elif result.restriction:
-        words += f", solved in the {result.restriction} restriction"
+    words += {"closure": ", solved in its QI closure (a lower bound)",
+              "subset": ", solved in a maximal QI sub-structure",
+              "sparsity-invariance": ", solved in the sparsity-invariance restriction"}.get(
+        result.relaxation or result.restriction, "")
     return words
 
 

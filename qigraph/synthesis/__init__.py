@@ -10,11 +10,13 @@ mapped back to a structured affine output feedback :math:`\mathbf u = \mathbf L 
 * :mod:`~qigraph.synthesis.formulation`: Problem 2 as sparse matrices over one vector;
 * :mod:`~qigraph.synthesis.problem`: Problem 2 in cvxpy, :func:`solve`;
 * :mod:`~qigraph.synthesis.invariance`: the sparsity-invariance restriction for a
-  structure that is not QI;
+  structure that is not QI; :mod:`~qigraph.synthesis.bracket`: the bracket around such
+  a structure's optimum;
 * :mod:`~qigraph.synthesis.maps`: :math:`\mathbf Q \leftrightarrow \mathbf L`,
   :math:`\mathbf v \leftrightarrow \mathbf g`;
 * :mod:`~qigraph.synthesis.simulate`: the closed loop, its worst slack and its cost;
-* :mod:`~qigraph.synthesis.text`: the report.
+* :mod:`~qigraph.synthesis.text`: the report; :mod:`~qigraph.synthesis.export`: the
+  controller's gains for numpy and MATLAB; :func:`qigraph.plot.tubes`: its picture.
 
 No module here imports cvxpy (or scipy) at import time: they are imported when a
 program is built.
