@@ -664,6 +664,7 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
                     "needed: its optimum is the global one)")
             relax = restrict = None
         tick(1)
+        _require_float_range(plant)
         st = Stacked(plant, control, horizon=structure.horizon)
         st.numeric("F")  # powers of A beyond floating point are refused here, once
         mask = None
@@ -674,8 +675,8 @@ def solve(problem, *, solver: str = DEFAULT_SOLVER, relax: str | None = None,
         while True:
             program = build(plant, structure, control, objective=objective, restriction=R,
                             stacked=st, rows=mask)
-            if limit is not None:
-                options[TIME_LIMIT_OPTIONS[solver]] = max(limit - seconds, 1e-3)
+            if limit is not None:  # what is left of it (rounds of row generation)
+                options[TIME_LIMIT_OPTIONS[solver]] = max(limit - seconds, 1e-9)
             status, message, lines, spent = _run(program.problem, solver=solver,
                                                  options=options, verbose=verbose,
                                                  refresh=tick if progress else None)

@@ -106,7 +106,12 @@ class Stacked:
 
                 with warnings.catch_warnings():  # an overflow is refused below
                     warnings.simplefilter("ignore", RuntimeWarning)
-                    out = _build(self.plant, self.control, self.horizon, exact=False)
+                    try:
+                        out = _build(self.plant, self.control, self.horizon, exact=False)
+                    except OverflowError:  # a number of the data beyond floating point
+                        raise InvalidInputError(
+                            "plant", expected="numbers within floating-point range (|x| <= "
+                            "1.8e308) for the solver", found="a larger one") from None
             for M in out.values():
                 M.flags.writeable = False
             self._numeric = out
