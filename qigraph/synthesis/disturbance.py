@@ -162,7 +162,8 @@ def polytope_vertices(Hw: np.ndarray, hw: np.ndarray) -> np.ndarray:
     Larger ones (a 40-row polytope in :math:`\mathbb R^6` has 3.8 million subsystems):
     qhull finds the vertices in floating point from an interior point, and each is then
     recomputed exactly from :math:`n_w` independent rows active at it and checked
-    exactly against every row.  Boundedness is decided exactly: the set (which contains
+    exactly against every row (each vertex returned is exact; that none is missing rests
+    on qhull, and the tests compare the two ways on smaller sets).  Boundedness is decided exactly: the set (which contains
     0) is bounded iff each :math:`\pm e_i` is a nonnegative combination of the rows of
     :math:`H_w` (a certificate found by an LP and verified in exact arithmetic, or by
     sympy's exact simplex when the LP finds none).
