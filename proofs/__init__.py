@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 __all__ = ["ProofResult", "SCRIPTS", "Tally", "main_for"]
 
 SCRIPTS = ("lemma_binary", "theorem1", "corollary1", "lemma_encoding", "corollary2",
-           "example1", "proposition1", "corollary_delays")
-"""The proof scripts, in the paper's order, then qigraph's own corollaries."""
+           "example1", "proposition1", "corollary_delays", "sparsity_invariance")
+"""The proof scripts, in the paper's order, then the results qigraph adds: Corollaries D
+and E (the delay classes) and sparsity invariance (:mod:`qigraph.synthesis.invariance`)."""
 
 
 @dataclass(frozen=True)

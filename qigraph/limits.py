@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 
-__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "MAX_SAMPLES",
+__all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "MAX_PAIRS", "MAX_SAMPLES",
            "check_count", "check_horizon", "check_stacked", "read_bounded", "read_text"]
 
 MAX_INPUT_BYTES = 512 * 2 ** 20
@@ -39,11 +39,16 @@ r"""The most entries :math:`m(N+1) \cdot p(N+1)` of a stacked :math:`\mathbf S`
 (:math:`2^{32}`, 4 GiB as booleans): a structure beyond it is refused before anything is
 allocated."""
 
-MAX_SAMPLES = 1000
+MAX_PAIRS = 1000
 r"""The most pairs :math:`\mathbf L, \mathbf L'` the ``sampling`` method draws: one
 already misses a structure that is not QI with probability at most :math:`2^{-31}`, and
 1,000 with at most :math:`2^{-31000}` (whose exact value, in the report, has 9,300
 digits)."""
+
+MAX_SAMPLES = 10 ** 7
+"""The most disturbance sequences ``qigraph solve`` simulates (``--samples``).  They are
+drawn and simulated 4,096 at a time, so memory stays bounded (a few MB at n = 10,
+N = 40); the cap bounds the time (about a minute per million sequences at that size)."""
 
 _CHUNK = 1 << 20
 

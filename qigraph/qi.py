@@ -51,7 +51,7 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
-from .limits import MAX_SAMPLES, check_count
+from .limits import MAX_PAIRS, check_count
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
 from .report import QIReport, Violation, inequality_text
@@ -225,7 +225,7 @@ def _sampling(plant: Plant, structure: InformationStructure, *, rng, samples: in
     from .sampling import DEFAULT_SAMPLES, miss_probability, sample
 
     samples = DEFAULT_SAMPLES if samples is None else check_count(
-        samples, key="samples", minimum=1, maximum=MAX_SAMPLES, cap="qigraph.limits.MAX_SAMPLES")
+        samples, key="samples", minimum=1, maximum=MAX_PAIRS, cap="qigraph.limits.MAX_PAIRS")
     out = sample(plant, structure, rng=rng, limit=limit, samples=samples)
     found = out.witness is not None
     return QIReport(
