@@ -1,16 +1,45 @@
 r"""The independent verifier of ``qigraph-certificate/1`` certificates.
 
 :func:`verify` shares nothing with the checker but the file reader: the embedded problem
-is read by :func:`qigraph.loads`, and of the objects it returns only the exact matrices
-:math:`A, B, C` (numpy object arrays of Fraction) and the stacked :math:`\mathbf S` are
-used.  Everything else is written out here in plain Python: the Markov parameters
-:math:`C A^g B` with :class:`~fractions.Fraction` products, :math:`\mathbf{CB}` entry by
-entry, sparse exact matrix products for :math:`\mathbf L\,\mathbf{CB}\,\mathbf L'`, the
-Youla map :math:`Q(\mathbf L) = \mathbf L(I - \mathbf{CB}\,\mathbf L)^{-1}` and its
-inverse :math:`\mathbf Q(I + \mathbf{CB}\,\mathbf Q)^{-1}` as finite Neumann series
-(:math:`\mathbf{CB}\,\mathbf L` is strictly block lower triangular, hence nilpotent, for
-causal :math:`\mathbf L`), and the QI test of Definition 2 as boolean products of Python
-integer bit masks.  No qigraph.binary, qigraph.qi, markov_pattern or python-flint.
+is read by :func:`qigraph.loads` (and a certificate file within
+:data:`qigraph.limits.MAX_INPUT_BYTES` by :func:`qigraph.limits.read_text`), and of the
+objects it returns only the exact matrices :math:`A, B, C` (numpy object arrays of
+Fraction) and the stacked :math:`\mathbf S` (a numpy boolean array, of which only its
+bytes are read) are used.  Everything else is written out here in plain Python, with no
+numpy, no python-flint and nothing of qigraph.binary, qigraph.qi or the plant's methods:
+
+* the Markov parameters :math:`C A^g B` as integer matrices
+  :math:`C_{int} A_{int}^g B_{int}` (each of :math:`A, B, C` times the lcm of its
+  denominators, so :math:`C A^g B = C_{int} A_{int}^g B_{int} / (c\,a^g b)` with the same
+  zeros), propagated one step at a time, :math:`X \leftarrow A_{int} X`, over the
+  nonzero entries of each row of :math:`A_{int}` and :math:`C_{int}` only;
+* the QI test of Definition 2, :math:`\mathrm{Struct}(\mathbf S\,\mathbf{CB}\,\mathbf S)
+  \le \mathbf S`, as two boolean products of Python integer bit masks (see
+  :func:`_bool_product`): :math:`\mathbf T = \mathrm{Struct}(\mathbf{CB})\,\mathbf S`, whose
+  left rows are built by the block Toeplitz recurrence
+  :math:`\mathbf{CB}_{h+1,c} = (\mathbf{CB}_{h,c} \ll m) \mid \Delta_h[c]` (block
+  :math:`(h, l)` of :math:`\mathbf{CB}` is :math:`C A^{h-l-1} B`), and then
+  :math:`\mathbf S\,\mathbf T`; each product looks up, for every nonzero byte of a left
+  row, the OR of the eight right rows that the byte selects, from tables of 256 ORs per
+  byte position (the method of the Four Russians), with C-level iterators;
+* for a not-QI claim, sparse exact products with :class:`~fractions.Fraction` for
+  :math:`\mathbf L\,\mathbf{CB}\,\mathbf L'`, the Youla map
+  :math:`Q(\mathbf L) = \mathbf L(I - \mathbf{CB}\,\mathbf L)^{-1}` and its inverse
+  :math:`\mathbf Q(I + \mathbf{CB}\,\mathbf Q)^{-1}` as finite Neumann series
+  (:math:`\mathbf{CB}\,\mathbf L` is strictly block lower triangular, hence nilpotent, for
+  causal :math:`\mathbf L`);
+* exact conversions between decimal text and integers of any length (:func:`_parse_digits`,
+  :func:`_digits`), by divide and conquer over chunks of at most :data:`_CHUNK` digits, so
+  that values beyond Python's limit on integer string conversion
+  (``sys.get_int_max_str_digits()``, 4300 by default, never changed here) are read and
+  written exactly, and every message abbreviates long values (:func:`_show_number`:
+  ``12345678901234567890... (4801 digits)``).
+
+Values in the witness and non-convexity (``value`` and the entries of the sparse
+matrices) are integers (JSON literals of any length) or strings ``"p/q"``,
+``"-12"``, ``"2.5e-3"`` of any length; the embedded problem is read as the problem reader
+reads a problem file (from a file, its JSON text is handed to :func:`qigraph.loads`
+exactly as written), so its number policy is the reader's.
 
 A certificate that cannot be read (not JSON, a key repeated in an object, a missing key,
 a wrong ``format``, a ``[control]`` section in the problem, an entry that is not
@@ -24,10 +53,12 @@ from __future__ import annotations
 
 import json
 import math
-import operator
 import re
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import reduce
+from itertools import compress, repeat
+from operator import add, mul, or_
 from pathlib import Path
 
 from .errors import InvalidInputError
@@ -40,14 +71,19 @@ FORMAT = "qigraph-certificate/1"
 """The certificate format this verifier reads (kept apart from the writer on purpose)."""
 
 MAX_EXPONENT = 4300
-"""The largest decimal exponent, in size, of a value written like ``"1e-5"``, here and
-in the embedded problem: ``"1e100000000"`` is short to write but a hundred million
-digits to compute with (4300 is Python's own limit on the digits of an integer literal)."""
+"""The largest decimal exponent, in size, of a value written like ``"1e-5"`` in the
+witness or the non-convexity evidence: ``"1e100000000"`` is short to write but a hundred
+million digits to compute with.  (The embedded problem follows the problem reader's own
+bound, :data:`qigraph.rational.MAX_EXPONENT`.)"""
 
 _EXPONENT = f"an exact number with a decimal exponent of at most {MAX_EXPONENT} in size"
-_LONG_EXPONENT = re.compile(r"[\d.][eE][+-]?\d{" + str(len(str(MAX_EXPONENT))) + ",}")
-"""An exponent with as many digits as :data:`MAX_EXPONENT` or more, in JSON text: a
-fast scan, so that only a suspect problem tree is walked value by value."""
+
+_CHUNK = 512
+"""Digits converted by one ``int()`` or ``str()`` call: below 640, the smallest limit
+that ``sys.set_int_max_str_digits`` accepts, so conversions work whatever it is set to."""
+
+_SHORT_BITS = 96
+"""Integers below ``2**96`` (at most 29 digits) are shown whole in messages."""
 
 Sparse = dict[int, dict[int, Fraction]]
 """A sparse exact matrix: row -> column -> nonzero value."""
@@ -117,17 +153,29 @@ def verify(certificate: dict | str | Path) -> VerifyResult:
     >>> cert["witness"]["value"] = 2          # a wrong value
     >>> verify(cert).reason
     "L CB L' at (4, 2) is 1, not the claimed 2"
+    >>> cert["witness"]["value"] = 10 ** 5000  # beyond Python's digit limit: read exactly
+    >>> verify(cert).reason
+    "L CB L' at (4, 2) is 1, not the claimed 10000000000000000000... (5001 digits)"
     """
     source = None
     if isinstance(certificate, str | Path):
         source = str(certificate)
-        tree = _read(Path(certificate))
+        try:
+            tree = _read(Path(certificate))
+        except InvalidInputError as exc:
+            raise exc.within(source=source) from None
     else:
         tree = certificate
     try:
         cert = _Certificate(tree)
     except InvalidInputError as exc:
+        if source is not None and exc.key.startswith("problem.file"):
+            try:  # the problem's JSON text is malformed: say where in the whole file
+                _parse(read_text(Path(certificate)))
+            except InvalidInputError as whole:
+                raise whole.within(source=source) from None
         raise exc.within(source=source) from None
+    del tree  # from a file, it holds the problem's text
     checks: list[str] = []
     try:
         summary = cert.run(checks)
@@ -137,30 +185,162 @@ def verify(certificate: dict | str | Path) -> VerifyResult:
     return VerifyResult(valid=True, reason=summary, checks=tuple(checks))
 
 
+# -- numbers of any length -----------------------------------------------------------------
+
+_POWERS: dict[int, int] = {}
+
+
+def _pow10(k: int) -> int:
+    """``10**k``, remembered for the chunk sizes of the divide and conquer."""
+    if k not in _POWERS:
+        _POWERS[k] = 10 ** k
+    return _POWERS[k]
+
+
+def _parse_digits(text: str) -> int:
+    """The integer written by the decimal digits ``text`` (no sign), of any length.
+
+    Examples
+    --------
+    >>> _parse_digits("0042")
+    42
+    >>> _parse_digits("1" + "0" * 5000) == 10 ** 5000
+    True
+    """
+    if len(text) <= _CHUNK:
+        return int(text)
+    k = _CHUNK
+    while 2 * k < len(text):
+        k *= 2
+    return _parse_digits(text[:-k]) * _pow10(k) + _parse_digits(text[-k:])
+
+
+def _digits(n: int) -> str:
+    """The decimal digits of ``n >= 0``, of any length.
+
+    Examples
+    --------
+    >>> _digits(42), _digits(10 ** 5000) == "1" + "0" * 5000
+    ('42', True)
+    """
+    if n < _pow10(_CHUNK):
+        return str(n)
+    k = _CHUNK
+    while n >= _pow10(2 * k):
+        k *= 2
+    high, low = divmod(n, _pow10(k))  # 1 <= high < 10**k
+    return _digits(high) + _digits(low).rjust(k, "0")
+
+
+def _int_text(n: int) -> str:
+    """``str(n)`` for an integer of any length."""
+    return "-" + _digits(-n) if n < 0 else _digits(n)
+
+
+def _abbreviated(n: int) -> str:
+    """``n`` in full when short, else its first 20 digits and its number of digits."""
+    sign, n = ("-", -n) if n < 0 else ("", n)
+    if n.bit_length() <= _SHORT_BITS:
+        return sign + str(n)
+    # floor(n / 10**e) with 22 or 23 digits, from the leading bits, then corrected exactly
+    e = int((n.bit_length() - 1) * 0.3010299956639812) - 21
+    P = 10 ** e
+    s = max(P.bit_length() - 128, 0)
+    lead = (n >> s) // ((P >> s) + 1)  # at most floor(n / P), and within 2 of it
+    while (lead + 1) * P <= n:
+        lead += 1
+    digits = str(lead)
+    return f"{sign}{digits[:20]}... ({e + len(digits)} digits)"
+
+
+def _show_number(x: int | Fraction) -> str:
+    """An exact value for a message, long integers abbreviated.
+
+    Examples
+    --------
+    >>> _show_number(Fraction(-3, 4)), _show_number(10 ** 4800)
+    ('-3/4', '10000000000000000000... (4801 digits)')
+    >>> _show_number(Fraction(1, 3 ** 100))
+    '1/51537752073201133103... (48 digits)'
+    """
+    if isinstance(x, Fraction):
+        if x.denominator == 1:
+            return _abbreviated(x.numerator)
+        return f"{_abbreviated(x.numerator)}/{_abbreviated(x.denominator)}"
+    return _abbreviated(x)
+
+
+def _differing(x: Fraction, y: Fraction) -> str:
+    """``x`` and ``y`` for a message saying they differ, with their difference when the
+    abbreviations of two long values look alike."""
+    shown, other = _show_number(x), _show_number(y)
+    if shown == other:
+        return f"{shown}, not the claimed {other} (they differ by {_show_number(x - y)})"
+    return f"{shown}, not the claimed {other}"
+
+
+_NUMBER = re.compile(r"""
+    (?P<sign>[-+]?)
+    (?=\d|\.\d)
+    (?P<num>\d*|\d+(?:_\d+)*)
+    (?:
+        /(?P<den>\d+(?:_\d+)*)
+    |
+        (?:\.(?P<dec>\d*|\d+(?:_\d+)*))?
+        (?:[eE](?P<exp>[-+]?\d+(?:_\d+)*))?
+    )
+""", re.VERBOSE)
+"""What :class:`~fractions.Fraction` reads from a string: ``"-3/4"``, ``"2.5e-3"``."""
+
+
+def _exact(text: str, key: str) -> Fraction:
+    """The exact value written by ``text`` (as :class:`~fractions.Fraction` reads it,
+    but of any length), or an error at ``key``."""
+    match = _NUMBER.fullmatch(text.strip())
+    if match is None:
+        raise InvalidInputError(key, expected='an integer or an exact rational string "p/q"',
+                                found=_show(text))
+    sign, num, den, dec, exp = match.group("sign", "num", "den", "dec", "exp")
+    if exp is not None:
+        digits = exp.lstrip("+-").replace("_", "").lstrip("0")
+        if len(digits) > len(str(MAX_EXPONENT)) or int(digits or 0) > MAX_EXPONENT:
+            raise InvalidInputError(key, expected=_EXPONENT, found=_show(text))
+    numerator = _parse_digits((num + (dec or "")).replace("_", "") or "0")
+    if sign == "-":
+        numerator = -numerator
+    if den is not None:
+        denominator = _parse_digits(den.replace("_", ""))
+        if not denominator:
+            raise InvalidInputError(key, expected='an integer or an exact rational string '
+                                    '"p/q"', found=_show(text))
+        return Fraction(numerator, denominator)
+    shift = (int(exp.replace("_", "")) if exp is not None else 0) - len((dec or "").replace(
+        "_", ""))
+    if shift >= 0:
+        return Fraction(numerator * 10 ** shift)
+    return Fraction(numerator, 10 ** -shift)
+
+
 # -- reading -------------------------------------------------------------------------------
 
 class _FloatText(str):
     """A JSON number with a fraction or exponent, kept as its text."""
 
 
-def _read(path: Path) -> dict:
-    text = read_text(path)  # the file reader, shared with the checker
-    try:
-        return json.loads(text, parse_float=_FloatText, parse_constant=_bad_constant,
-                          object_pairs_hook=_unique_keys)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError("file", expected="a JSON certificate",
-                                found=f"{exc.msg} at line {exc.lineno} column {exc.colno}",
-                                source=str(path)) from None
-    except InvalidInputError as exc:
-        raise exc.within(source=str(path)) from None
-    except ValueError as exc:  # an integer literal beyond Python's digit limit
-        raise InvalidInputError("file", expected="a JSON certificate", found=str(exc).split(
-            ";")[0], source=str(path)) from None
-    except RecursionError:
-        raise InvalidInputError("file", expected="a JSON certificate",
-                                found="arrays or objects nested too deeply",
-                                source=str(path)) from None
+@dataclass(frozen=True)
+class _ProblemText:
+    """The embedded problem's JSON text, exactly as in the certificate file, and the keys
+    of its top-level object."""
+
+    text: str
+    keys: tuple[str, ...]
+
+
+def _json_int(text: str) -> int:
+    """A JSON integer literal of any length (``json``'s ``parse_int`` hook)."""
+    if len(text) <= _CHUNK:
+        return int(text)
+    return -_parse_digits(text[1:]) if text.startswith("-") else _parse_digits(text)
 
 
 def _bad_constant(name: str):
@@ -179,32 +359,116 @@ def _unique_keys(pairs: list[tuple[str, object]]) -> dict:
     return out
 
 
+_DECODER = json.JSONDecoder(parse_float=_FloatText, parse_constant=_bad_constant,
+                            object_pairs_hook=_unique_keys)
+_LONG_DECODER = json.JSONDecoder(parse_float=_FloatText, parse_int=_json_int,
+                                 parse_constant=_bad_constant, object_pairs_hook=_unique_keys)
+_SPACE = re.compile(r"[ \t\n\r]*")
+_TOKEN = re.compile(r'[^"{}]*(?:("[^"\\]*(?:\\.[^"\\]*)*")|([{}]))', re.DOTALL)
+"""Everything up to the next JSON string or brace: enough to find where an object ends."""
+
+
+def _read(path: Path) -> dict:
+    """The certificate file's tree, its problem as text when the file is a JSON object."""
+    text = read_text(path)  # the file reader, shared with the checker
+    tree = _split(text)
+    return _parse(text) if tree is None else tree
+
+
+def _parse(text: str) -> dict:
+    """The whole certificate text, parsed as one JSON value; errors name the file."""
+    try:
+        return _LONG_DECODER.decode(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError("file", expected="a JSON certificate",
+                                found=f"{exc.msg} at line {exc.lineno} column {exc.colno}"
+                                ) from None
+    except RecursionError:
+        raise InvalidInputError("file", expected="a JSON certificate",
+                                found="arrays or objects nested too deeply") from None
+
+
+def _split(text: str) -> dict | None:
+    """The certificate's top-level object with its ``problem`` kept as text
+    (:class:`_ProblemText`), so that only the problem reader parses it; None when the
+    text is anything but a well-formed JSON object (then :func:`_parse` says what)."""
+    try:
+        pos = _SPACE.match(text).end()
+        if text[pos:pos + 1] != "{":
+            return None
+        pos = _SPACE.match(text, pos + 1).end()
+        pairs = []
+        while text[pos:pos + 1] == '"':
+            key, pos = _DECODER.scan_once(text, pos)
+            pos = _SPACE.match(text, pos).end()
+            if text[pos:pos + 1] != ":":
+                return None
+            pos = _SPACE.match(text, pos + 1).end()
+            if key == "problem" and text[pos:pos + 1] == "{":
+                value, pos = _object_text(text, pos)
+            else:
+                value, pos = _scan(text, pos)
+            pairs.append((key, value))
+            pos = _SPACE.match(text, pos).end()
+            if text[pos:pos + 1] == "}":
+                if _SPACE.match(text, pos + 1).end() != len(text):
+                    return None
+                return _unique_keys(pairs)
+            if text[pos:pos + 1] != ",":
+                return None
+            pos = _SPACE.match(text, pos + 1).end()
+        return None
+    except Exception:  # noqa: BLE001 - anything wrong: the whole parse reports it
+        return None
+
+
+def _scan(text: str, pos: int):
+    """The JSON value at ``pos`` and where it ends; integer literals of any length."""
+    try:
+        return _DECODER.scan_once(text, pos)
+    except ValueError as exc:
+        if type(exc) is not ValueError:  # a JSONDecodeError or an InvalidInputError
+            raise
+        return _LONG_DECODER.scan_once(text, pos)  # an integer beyond the digit limit
+
+
+def _object_text(text: str, start: int) -> tuple[_ProblemText, int]:
+    """The JSON object starting at ``start``, as text, and where it ends."""
+    depth, keys = 0, []
+    for token in _TOKEN.finditer(text, start):
+        string, brace = token.group(1, 2)
+        if brace == "{":
+            depth += 1
+        elif brace == "}":
+            depth -= 1
+            if not depth:
+                return _ProblemText(text[start:token.end()], tuple(keys)), token.end()
+        elif depth == 1:
+            after = _SPACE.match(text, token.end()).end()
+            if text[after:after + 1] == ":":
+                keys.append(json.loads(string))
+    raise ValueError("an object without its end")
+
+
 def _show(x) -> str:
-    text = repr(str(x)) if isinstance(x, _FloatText) else repr(x)
+    try:
+        text = repr(str(x)) if isinstance(x, _FloatText) else repr(x)
+    except ValueError:  # an integer beyond Python's digit limit, inside
+        text = _safe_repr(x)
     return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
 
 
-def _exponent_ok(text: str) -> bool:
-    """Whether the decimal exponent of ``text`` (as in ``"1e-5"``) is at most
-    :data:`MAX_EXPONENT` in size; text without one, or not a number at all, passes here."""
-    _, e, exponent = text.strip().lower().partition("e")
-    try:
-        return not e or abs(int(exponent)) <= MAX_EXPONENT
-    except ValueError:
-        return True
-
-
-def _bounded_strings(tree, key: str) -> None:
-    """Refuse, anywhere in ``tree``, a number written with a huge decimal exponent."""
-    stack = [(tree, key)]
-    while stack:
-        value, where = stack.pop()
-        if isinstance(value, dict):
-            stack.extend((v, f"{where}.{k}") for k, v in value.items())
-        elif isinstance(value, list):
-            stack.extend((v, f"{where}[{t}]") for t, v in enumerate(value))
-        elif isinstance(value, str) and not _exponent_ok(value):
-            raise InvalidInputError(where, expected=_EXPONENT, found=_show(value))
+def _safe_repr(x) -> str:
+    if isinstance(x, int) and not isinstance(x, bool):
+        return _show_number(x)
+    if isinstance(x, list | tuple):
+        return "[" + ", ".join(_safe_repr(v) for v in x[:10]) + (", ...]" if len(x) > 10
+                                                                 else "]")
+    if isinstance(x, dict):
+        items = list(x.items())
+        return "{" + ", ".join(f"{k!r}: {_safe_repr(v)}" for k, v in items[:10]) + (
+            ", ...}" if len(items) > 10 else "}")
+    return repr(x)
 
 
 def _table(tree, key: str, *, required: tuple[str, ...], optional: tuple[str, ...] = ()
@@ -229,7 +493,7 @@ def _integer(x, key: str, *, below: int | None = None) -> int:
         raise InvalidInputError(key, expected="an integer", found=_show(x))
     if x < 0 or (below is not None and x >= below):
         bound = f"0..{below - 1}" if below is not None else ">= 0"
-        raise InvalidInputError(key, expected=f"an index in {bound}", found=str(x))
+        raise InvalidInputError(key, expected=f"an index in {bound}", found=_show_number(x))
     return x
 
 
@@ -238,24 +502,173 @@ def _value(x, key: str) -> Fraction:
     if isinstance(x, int) and not isinstance(x, bool):
         return Fraction(x)
     if isinstance(x, str) and not isinstance(x, _FloatText):
-        if not _exponent_ok(x):
-            raise InvalidInputError(key, expected=_EXPONENT, found=_show(x))
-        try:
-            return Fraction(x.strip())
-        except (ValueError, ZeroDivisionError):
-            pass
+        return _exact(x, key)
     raise InvalidInputError(key, expected='an integer or an exact rational string "p/q"',
                             found=_show(x))
 
 
-def _jsonable(tree):
-    """The problem tree as JSON text: float literals as their (exact) text."""
+_NOT_JSON = 'a JSON tree (numbers, strings, lists, objects)'
+
+
+def _problem_text(tree: dict) -> str:
+    """The problem tree as the JSON text it stands for (a Fraction as ``"p/q"``)."""
     def default(x):
         if isinstance(x, Fraction):
             return f"{x.numerator}/{x.denominator}"
-        raise InvalidInputError("problem", expected="a JSON tree (numbers, strings, lists, "
-                                "objects)", found=f"a {type(x).__name__}")
-    return json.dumps(tree, default=default, ensure_ascii=False)  # \d sees every digit
+        raise InvalidInputError("problem", expected=_NOT_JSON, found=f"a {type(x).__name__}")
+    try:
+        return json.dumps(tree, default=default, ensure_ascii=False)
+    except InvalidInputError:
+        raise
+    except ValueError:  # an integer beyond Python's digit limit (or a circular tree)
+        try:
+            return _json_text(tree)
+        except RecursionError:
+            raise InvalidInputError("problem", expected=_NOT_JSON,
+                                    found="a tree nested too deeply or circular") from None
+
+
+def _json_text(x) -> str:
+    """JSON text of a tree holding integers of any length, written as integer literals."""
+    if isinstance(x, dict):
+        return "{" + ", ".join(f"{json.dumps(k if isinstance(k, str) else _json_text(k))}: "
+                               f"{_json_text(v)}" for k, v in x.items()) + "}"
+    if isinstance(x, list | tuple):
+        return "[" + ", ".join(map(_json_text, x)) + "]"
+    if isinstance(x, int) and not isinstance(x, bool):
+        return _int_text(x)
+    if isinstance(x, Fraction):
+        return json.dumps(f"{_int_text(x.numerator)}/{_int_text(x.denominator)}")
+    if x is None or isinstance(x, str | bool | float):
+        return json.dumps(x, ensure_ascii=False)
+    raise InvalidInputError("problem", expected=_NOT_JSON, found=f"a {type(x).__name__}")
+
+
+_BITS = bytes.maketrans(b"\x00\x01", b"01")
+_ROWS_AT_ONCE = 1024
+
+
+def _row_masks(stacked) -> list[int]:
+    """The rows of a 0/1 matrix as bit masks (bit ``s`` of row ``r`` is entry (r, s)), from
+    its bytes: one byte per entry, row after row."""
+    rows, cols = stacked.shape
+    out = []
+    for r0 in range(0, rows, _ROWS_AT_ONCE):
+        raw = stacked[r0:r0 + _ROWS_AT_ONCE].astype(bool, copy=False).tobytes()
+        out += [int(raw[r * cols:(r + 1) * cols].translate(_BITS)[::-1] or b"0", 2)
+                for r in range(len(raw) // cols if cols else min(rows - r0, _ROWS_AT_ONCE))]
+    return out
+
+
+def _mask(values) -> int:
+    """The bit mask of the nonzero entries of a sequence (bit ``d`` for entry ``d``)."""
+    return int(bytes(map(bool, values)).translate(_BITS)[::-1] or b"0", 2)
+
+
+def _lowest(mask: int) -> int:
+    return (mask & -mask).bit_length() - 1
+
+
+class _Markov:
+    r"""The Markov parameters :math:`C A^g B`, exactly, one :math:`g` after another."""
+
+    def __init__(self, A: list[list], B: list[list], C: list[list], *, m: int):
+        (self.A, self.a), (self.B, self.b), (self.C, self.c) = (
+            _integer_matrix(M) for M in (A, B, C))
+        self.m = m
+        self._sparse_A, self._sparse_C = _sparse_rows(self.A), _sparse_rows(self.C)
+        self.patterns: list[list[int]] = []  # Delta_g, as one m-bit mask per output c
+        self.values: list[list[list[int]]] = []  # C_int A_int^g B_int, when kept
+        self._next = self.B  # A_int^g B_int for the next g
+
+    def extend(self, count: int, *, keep: bool) -> None:
+        """Compute :math:`\\Delta_g` (and, with ``keep``, the values) for ``g < count``."""
+        while len(self.patterns) < count:
+            M = _combine(self._sparse_C, self._next, self.m)
+            self.patterns.append([_mask(row) for row in M])
+            if keep:
+                self.values.append(M)
+            self._next = _combine(self._sparse_A, self._next, self.m)
+
+    def value(self, g: int, c: int, d: int) -> Fraction:
+        r""":math:`(C A^g B)(c, d)`, exactly."""
+        if g < len(self.values):
+            x = self.values[g][c][d]
+        else:  # not kept: computed again
+            X = self.B
+            for _ in range(g):
+                X = _combine(self._sparse_A, X, self.m)
+            x = _combine(self._sparse_C[c:c + 1], X, self.m)[0][d]
+        return Fraction(x, self.c * self.a ** g * self.b)
+
+
+def _integer_matrix(rows: list[list]) -> tuple[list[list[int]], int]:
+    """``rows`` times the lcm of their denominators, as ints, and that lcm."""
+    rows = [[Fraction(x) for x in row] for row in rows]
+    scale = math.lcm(*(x.denominator for row in rows for x in row))
+    return [[x.numerator * (scale // x.denominator) for x in row] for row in rows], scale
+
+
+def _sparse_rows(M: list[list[int]]) -> list[list[tuple[int, int]]]:
+    return [[(k, x) for k, x in enumerate(row) if x] for row in M]
+
+
+def _combine(P: list[list[tuple[int, int]]], X: list[list[int]], width: int
+             ) -> list[list[int]]:
+    """The integer product :math:`P X`, ``P`` given by the nonzero entries of its rows:
+    each row of the product a combination of rows of ``X`` (a row times 1 is shared)."""
+    out = []
+    for terms in P:
+        if not terms:
+            out.append([0] * width)
+            continue
+        (k, x), *rest = terms
+        row = X[k] if x == 1 else [x * y for y in X[k]]
+        for k, x in rest:
+            row = list(map(add, row, X[k] if x == 1 else map(mul, X[k], repeat(x))))
+        out.append(row)
+    return out
+
+
+_GROUP = 64
+"""Byte positions whose tables :func:`_bool_product` holds at once (64 x 256 ORs)."""
+
+
+def _bool_product(left: list[int], right: list[int]) -> list[int]:
+    """The boolean product of two 0/1 matrices given by their rows as bit masks: row ``i``
+    of the result is the OR of the rows ``right[l]`` for the bits ``l`` of ``left[i]``.
+
+    Every bit of ``left`` must index a row of ``right``.  For each byte position ``q`` the
+    256 ORs of the rows ``right[8q .. 8q+7]`` are tabulated (each by one OR from a smaller
+    one), and every nonzero byte of a left row costs one look-up and one OR (zero bytes
+    cost nothing): the method of the Four Russians, on Python integers.
+
+    Examples
+    --------
+    >>> _bool_product([0b011, 0b100, 0], [0b0001, 0b0010, 0b1000])
+    [3, 8, 0]
+    """
+    right = right + [0] * (-len(right) % 8)
+    positions = len(right) // 8
+    out = [0] * len(left)
+    lefts = [(i, x.to_bytes((x.bit_length() + 7) // 8, "little"))
+             for i, x in enumerate(left) if x]
+    for g0 in range(0, positions, _GROUP):
+        g1 = min(g0 + _GROUP, positions)
+        flat: list[int] = []
+        for q in range(g0, g1):
+            table = [0]
+            for x in right[8 * q:8 * q + 8]:
+                table += [y | x for y in table]
+            flat += table
+        look = flat.__getitem__
+        offsets = range(0, 256 * (g1 - g0), 256)
+        lefts = [(i, b) for i, b in lefts if len(b) > g0]
+        for i, b in lefts:
+            part = b[g0:g1]
+            out[i] = reduce(or_, map(look, map(add, compress(offsets, part),
+                                               filter(None, part))), out[i])
+    return out
 
 
 class _Certificate:
@@ -274,35 +687,33 @@ class _Certificate:
         if top["arithmetic"] != "exact":
             raise InvalidInputError("arithmetic", expected="'exact'",
                                     found=_show(top["arithmetic"]))
-        if not isinstance(top["problem"], dict):
+        raw = top["problem"]
+        if not isinstance(raw, dict | _ProblemText):
             raise InvalidInputError("problem", expected="a JSON object (a problem tree)",
-                                    found=type(top["problem"]).__name__)
-        if "control" in top["problem"]:
+                                    found=type(raw).__name__)
+        if "control" in (raw.keys if isinstance(raw, _ProblemText) else raw):
             raise InvalidInputError("problem.control", expected="no [control] section (a "
                                     "certificate is about the plant and the structure only)",
                                     found="a [control] section")
         if top.get("method") is not None and not isinstance(top["method"], str):
             raise InvalidInputError("method", expected="the checker's method name, a string",
                                     found=_show(top["method"]))
-        text = _jsonable(top["problem"])
-        if _LONG_EXPONENT.search(text):  # then find it, to name its key
-            _bounded_strings(top["problem"], "problem")
+        text = raw.text if isinstance(raw, _ProblemText) else _problem_text(raw)
         try:
             problem = loads(text, format="json")
         except InvalidInputError as exc:
             raise exc.within(prefix="problem") from None
         plant, structure = problem.plant, problem.structure
         self.N, self.m, self.p = structure.horizon, plant.m, plant.p
-        # Integer matrices and their scales: A = A_int / a etc., so that
-        # C A^g B = (C_int A_int^g B_int) / (c a^g b), with the same zeros.
-        (self.A, self.a), (self.B, self.b), (self.C, self.c) = (
-            _integer_matrix(M.tolist()) for M in (plant.A, plant.B, plant.C))
-        self._markov: list[list[list[int]]] = []
-        self._next = self.B  # A_int^g B_int for the next g
-        self._cb_rows: dict[int, dict[int, Fraction]] = {}
+        self.markov = _Markov(plant.A.tolist(), plant.B.tolist(), plant.C.tolist(), m=self.m)
         self.rows, self.cols = self.m * (self.N + 1), self.p * (self.N + 1)
-        stacked = structure.stacked()
-        self.S = [set(row.nonzero()[0].tolist()) for row in stacked]
+        self._stacked = structure.stacked()
+        if tuple(self._stacked.shape) != (self.rows, self.cols):
+            raise InvalidInputError("problem.structure", expected=f"a stacked S of shape "
+                                    f"({self.rows}, {self.cols})",
+                                    found=f"shape {tuple(self._stacked.shape)}")
+        self._masks: dict[int, int] = {}
+        self._cb_rows: dict[int, dict[int, Fraction]] = {}
         self.qi = top["qi"]
         if self.qi:
             self._read_qi(top)
@@ -331,11 +742,13 @@ class _Certificate:
                 raise InvalidInputError(key, expected=f"a {self.p} x {self.m} 0/1 matrix "
                                         "(outputs x inputs)", found=_show(M))
             for c, row in enumerate(M):
+                if set(map(type, row)) <= {int} and row.count(0) + row.count(1) == self.m:
+                    continue  # the usual row: ints 0 and 1, checked at C speed
                 for d, x in enumerate(row):
-                    if isinstance(x, bool) or x not in (0, 1) or not isinstance(x, int):
+                    if isinstance(x, bool) or not isinstance(x, int) or x not in (0, 1):
                         raise InvalidInputError(f"{key}[{c}][{d}]", expected="0 or 1",
                                                 found=_show(x))
-            self.patterns.append([[x == 1 for x in row] for row in M])
+            self.patterns.append([_mask(row) for row in M])
         inequalities = top["inequalities"]
         if isinstance(inequalities, bool) or not isinstance(inequalities, int):
             raise InvalidInputError("inequalities", expected="an integer",
@@ -394,34 +807,28 @@ class _Certificate:
                 out.setdefault(r, {})[s] = x
         return out
 
+    # the structure, as bit masks
+    def in_s(self, r: int, s: int) -> bool:
+        """Whether :math:`\\mathbf S(r, s) = 1`."""
+        if r not in self._masks:
+            self._masks[r] = _row_masks(self._stacked[r:r + 1])[0]
+        return bool(self._masks[r] >> s & 1)
+
     # exact arithmetic, written out
-    def markov(self, count: int) -> list[list[list[int]]]:
-        r"""The integer matrices :math:`C_{int} A_{int}^g B_{int}`, :math:`g < count`: the
-        Markov parameters :math:`C A^g B` times :math:`c\,a^g b`, so with the same zeros."""
-        while len(self._markov) < count:
-            self._markov.append(_matmul(self.C, self._next))
-            self._next = _matmul(self.A, self._next)
-        return self._markov[:count]
-
-    def markov_value(self, g: int, c: int, d: int) -> Fraction:
-        r""":math:`(C A^g B)(c, d)`, exactly."""
-        return Fraction(self.markov(g + 1)[g][c][d], self.c * self.a ** g * self.b)
-
-    def cb_support(self, i: int) -> list[int]:
-        r"""The columns :math:`l` where row :math:`i` of :math:`\mathbf{CB}` is nonzero
-        (block :math:`(h, l')` is :math:`C A^{h-l'-1} B` for :math:`l' < h`)."""
-        h, c = divmod(i, self.p)
-        markov = self.markov(h)
-        return [l * self.m + d for l in range(h) for d in range(self.m)  # noqa: E741
-                if markov[h - l - 1][c][d]]
-
     def cb_row(self, i: int) -> dict[int, Fraction]:
-        r"""Row :math:`i` of :math:`\mathbf{CB}`, nonzero entries only, as Fractions."""
+        r"""Row :math:`i` of :math:`\mathbf{CB}`, nonzero entries only, as Fractions
+        (block :math:`(h, l)` is :math:`C A^{h-l-1} B` for :math:`l < h`)."""
         if i not in self._cb_rows:
-            m = self.m
-            self._cb_rows[i] = {
-                col: self.markov_value(i // self.p - col // m - 1, i % self.p, col % m)
-                for col in self.cb_support(i)}
+            (h, c), m, markov = divmod(i, self.p), self.m, self.markov
+            markov.extend(h, keep=True)
+            row = {}
+            for l in range(h):  # noqa: E741 - the paper's l
+                g = h - l - 1
+                scale = markov.c * markov.a ** g * markov.b
+                for d, x in enumerate(markov.values[g][c]):
+                    if x:
+                        row[l * m + d] = Fraction(x, scale)
+            self._cb_rows[i] = row
         return self._cb_rows[i]
 
     def times_cb(self, X: Sparse) -> Sparse:
@@ -484,15 +891,16 @@ class _Certificate:
              "Theorem 1", f"the violation (k, h, g, j) = {(k, h, g, j)} is outside the ranges "
              f"of Theorem 1 for horizon {N} (1 <= k <= N-1, 0 <= j <= k-1, j+1 <= h <= k, "
              "0 <= g <= h-j-1)")
-        x = self.markov_value(g, c, d)
-        need((k * m + a) in range(self.rows) and (h * p + c) in self.S[k * m + a],
+        self.markov.extend(g + 1, keep=True)
+        x = self.markov.value(g, c, d)
+        need((k * m + a) in range(self.rows) and self.in_s(k * m + a, h * p + c),
              f"S_{{{k},{h}}}[{a}, {c}] = 1",
              f"the violation claims S_{{{k},{h}}}[{a}, {c}] = 1, but it is 0")
-        need(x != 0, f"(C A^{g} B)[{c}, {d}] = {x} is nonzero",
+        need(x != 0, f"(C A^{g} B)[{c}, {d}] = {_show_number(x)} is nonzero",
              f"the violation claims Delta_{g}[{c}, {d}] = 1, but (C A^{g} B)[{c}, {d}] = 0")
-        need((j * p + b) in self.S[l * m + d], f"S_{{{l},{j}}}[{d}, {b}] = 1",
+        need(self.in_s(l * m + d, j * p + b), f"S_{{{l},{j}}}[{d}, {b}] = 1",
              f"the violation claims S_{{{l},{j}}}[{d}, {b}] = 1, but it is 0")
-        need((j * p + b) not in self.S[k * m + a], f"S_{{{k},{j}}}[{a}, {b}] = 0",
+        need(not self.in_s(k * m + a, j * p + b), f"S_{{{k},{j}}}[{a}, {b}] = 0",
              f"the violation claims S_{{{k},{j}}}[{a}, {b}] = 0, but it is 1")
         need(self.entry == (k * m + a, j * p + b),
              f"the witness entry {self.entry} is the violated entry (k m + a, j p + b)",
@@ -517,9 +925,10 @@ class _Certificate:
     def _inside(self, M: Sparse, name: str, checks: list[str]) -> None:
         for r in sorted(M):
             for s in sorted(M[r]):
-                if s not in self.S[r]:
-                    raise _Failed(f"{name} is not in Sparse(S): {name}({r}, {s}) = {M[r][s]} "
-                                  f"but S({r}, {s}) = 0 ({self.where(r, s)})")
+                if not self.in_s(r, s):
+                    raise _Failed(f"{name} is not in Sparse(S): {name}({r}, {s}) = "
+                                  f"{_show_number(M[r][s])} but S({r}, {s}) = 0 "
+                                  f"({self.where(r, s)})")
         count = sum(len(row) for row in M.values())
         checks.append(f"{name} is in Sparse(S) ({count} nonzero "
                       f"{'entry' if count == 1 else 'entries'})")
@@ -527,7 +936,7 @@ class _Certificate:
     def _outside(self, M: Sparse, entry: tuple[int, int], what: str, name: str,
                  claimed: Fraction | None, checks: list[str]) -> None:
         r, s = entry
-        if s in self.S[r]:
+        if self.in_s(r, s):
             raise _Failed(f"{what} entry {entry} is not outside S: S{entry} = 1 "
                           f"({self.where(r, s).replace(', output', ' knows output')})")
         checks.append(f"{what} entry {entry} is outside S ({self.where(r, s)})")
@@ -535,59 +944,52 @@ class _Certificate:
         if not x:
             raise _Failed(f"{name} is zero at the {what} entry {entry}")
         if claimed is not None and x != claimed:
-            raise _Failed(f"{name} at {entry} is {x}, not the claimed {claimed}")
-        checks.append(f"{name} = {x} at {entry}, nonzero")
+            raise _Failed(f"{name} at {entry} is {_differing(x, claimed)}")
+        checks.append(f"{name} = {_show_number(x)} at {entry}, nonzero")
 
     def _run_qi(self, checks: list[str]) -> str:
         N, m, p = self.N, self.m, self.p
         if len(self.patterns) != max(N - 1, 0):
             raise _Failed(f"{len(self.patterns)} Markov patterns recorded, expected "
                           f"Delta_0..Delta_{N - 2} ({max(N - 1, 0)}) for horizon {N}")
-        for g, (claimed, M) in enumerate(zip(self.patterns, self.markov(N - 1), strict=True)):
-            for c in range(p):
-                for d in range(m):
-                    if claimed[c][d] != (M[c][d] != 0):
-                        raise _Failed(f"recorded Delta_{g}[{c}, {d}] = {int(claimed[c][d])}, "
-                                      f"but (C A^{g} B)[{c}, {d}] = {self.markov_value(g, c, d)}")
+        markov = self.markov
+        markov.extend(N - 1, keep=False)
+        for g, (claimed, computed) in enumerate(zip(self.patterns, markov.patterns)):
+            for c, (x, y) in enumerate(zip(claimed, computed, strict=True)):
+                if x != y:
+                    d = _lowest(x ^ y)
+                    raise _Failed(f"recorded Delta_{g}[{c}, {d}] = {x >> d & 1}, but "
+                                  f"(C A^{g} B)[{c}, {d}] = "
+                                  f"{_show_number(markov.value(g, c, d))}")
         checks.append(f"the {len(self.patterns)} recorded Markov patterns equal "
                       "Struct(C A^g B), recomputed exactly")
-        count = sum(1 for k in range(1, N) for j in range(k) for h in range(j + 1, k + 1)
-                    for _ in range(h - j))
+        # sum over 1 <= k <= N-1, 0 <= j < k, j < h <= k of the h - j values of g
+        count = (N - 1) * N * (N + 1) * (N + 2) // 24
         if self.inequalities != count:
-            raise _Failed(f"{self.inequalities} inequalities recorded, but Theorem 1 has {count} "
-                          f"for horizon {N}")
+            raise _Failed(f"{_show_number(self.inequalities)} inequalities recorded, but "
+                          f"Theorem 1 has {count} for horizon {N}")
         checks.append(f"Theorem 1 has {count} block inequalities for horizon {N}, as recorded")
-        # Definition 2 on single-entry matrices: S(r,i) CB(i,l) S(l,s) = 1 => S(r,s) = 1.
-        masks = [sum(1 << s for s in row) for row in self.S]
-        phi = []
-        for i in range(self.cols):
-            acc = 0
-            for l in self.cb_support(i) if i < N * p else ():  # noqa: E741
-                acc |= masks[l]
-            phi.append(acc)
-        for r in range(self.rows):
-            reach = 0
-            for i in self.S[r]:
-                reach |= phi[i]
-            extra = reach & ~masks[r]
+        # Definition 2 on single-entry matrices: S(r,i) CB(i,l) S(l,s) = 1 => S(r,s) = 1,
+        # i.e. Struct(S CB S) <= S, as S (Struct(CB) S) with T = Struct(CB) S.
+        masks = _row_masks(self._stacked)
+        used = reduce(or_, masks, 0).bit_length()  # rows of T that S can select
+        blocks = -(-used // p)  # block rows h of CB needed
+        markov.extend(blocks - 1, keep=False)  # Delta_g for g < h <= blocks - 1
+        cb_rows, row = [], [0] * p
+        for h in range(blocks):  # row (h, c) of Struct(CB): blocks (h, l) = Delta_{h-l-1}
+            if h:
+                row = [(x << m) | y for x, y in zip(row, markov.patterns[h - 1], strict=True)]
+            cb_rows += row
+        T = _bool_product(cb_rows, masks)
+        for r, (reach, mask) in enumerate(zip(_bool_product(masks, T), masks, strict=True)):
+            extra = reach & ~mask
             if extra:
-                s = (extra & -extra).bit_length() - 1
+                s = _lowest(extra)
                 raise _Failed(f"the structure is not QI: S CB S is nonzero at {(r, s)} where "
                               f"S is 0 ({self.where(r, s)})")
         checks.append("Struct(S CB S) <= S (Definition 2), by boolean products of bit masks")
         return (f"QI, proved: the recomputed Markov patterns give Struct(S CB S) <= S "
                 f"({len(checks)} checks)")
-
-
-def _integer_matrix(rows: list[list[Fraction]]) -> tuple[list[list[int]], int]:
-    """``rows`` times the lcm of their denominators, as ints, and that lcm."""
-    scale = math.lcm(*(Fraction(x).denominator for row in rows for x in row))
-    return [[int(Fraction(x) * scale) for x in row] for row in rows], scale
-
-
-def _matmul(X: list[list[int]], Y: list[list[int]]) -> list[list[int]]:
-    cols = list(zip(*Y, strict=True))
-    return [[sum(map(operator.mul, row, col)) for col in cols] for row in X]
 
 
 def _matmul_sparse(X: Sparse, Y: Sparse) -> Sparse:

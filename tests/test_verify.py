@@ -222,9 +222,10 @@ BAD_FILES = [
      ["inequalities", "expected an integer", "found '5'"]),
     ("repeated key", text_of(NOT_QI).replace('"qi": false', '"qi": true, "qi": false'),
      ["qi", "expected each key once in an object", "found 'qi' twice"]),
-    ("integer beyond Python's digit limit",
-     text_of(NOT_QI).replace('"value": 1', '"value": 1' + "0" * 5000),
-     ["file", "expected a JSON certificate", "found Exceeds the limit (4300 digits)"]),
+    ("index beyond Python's digit limit",  # read exactly, and said in 20 digits
+     text_of(NOT_QI).replace('"L": [[4,', '"L": [[4' + "0" * 5000 + ","),
+     ["witness.L[0][0]", "expected an index in 0..7",
+      "found 40000000000000000000... (5001 digits)"]),
     ("nested too deeply", "[" * 100_000 + "]" * 100_000,
      ["file", "expected a JSON certificate", "found arrays or objects nested too deeply"]),
     ("huge exponent in a value", edit_text(NOT_QI, set_(("witness", "value"), "1e4301")),
@@ -298,8 +299,8 @@ def test_cli_exit_codes_and_messages(tmp_path, capsys):
 
 
 def test_the_verifier_imports_nothing_of_the_checker():
-    """verifier.py imports only the standard library, qigraph.errors and the file reader
-    (qigraph.io, and qigraph.limits for the bounded read)."""
+    """verifier.py imports only the standard library (no numpy), qigraph.errors and the
+    file reader (qigraph.io, and qigraph.limits for the bounded read)."""
     tree = ast.parse((ROOT / "qigraph" / "verifier.py").read_text())
     imported = set()
     for node in ast.walk(tree):
@@ -308,7 +309,8 @@ def test_the_verifier_imports_nothing_of_the_checker():
         elif isinstance(node, ast.Import):
             imported.update(alias.name for alias in node.names)
     assert imported <= {"__future__", "json", "math", "operator", "dataclasses", "fractions",
-                        "pathlib", "re", ".errors", ".io", ".limits"}, imported
+                        "functools", "itertools", "pathlib", "re", ".errors", ".io",
+                        ".limits"}, imported
     attributes = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)}
     assert not attributes & {"markov_pattern", "markov_patterns", "stacked_cb",
                              "stacked_cb_pattern", "blocks", "block", "nonzero_blocks"}
