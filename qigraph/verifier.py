@@ -954,7 +954,8 @@ class _Certificate:
                           f"Delta_0..Delta_{N - 2} ({max(N - 1, 0)}) for horizon {N}")
         markov = self.markov
         markov.extend(N - 1, keep=False)
-        for g, (claimed, computed) in enumerate(zip(self.patterns, markov.patterns)):
+        for g, (claimed, computed) in enumerate(zip(self.patterns, markov.patterns[:N - 1],
+                                                          strict=True)):
             for c, (x, y) in enumerate(zip(claimed, computed, strict=True)):
                 if x != y:
                     d = _lowest(x ^ y)
