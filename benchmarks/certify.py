@@ -17,7 +17,8 @@ updating its tallies, and then offers each removed entry back).  Each time is th
 
 Then ``verify`` at scale (``SCALE_SIZES``: 6,440 and 12,880 stacked rows): each
 certificate is written to a file and ``qigraph.verify(path)`` is run in a child process,
-which reports its time (best of ``--repeat``) and its peak resident memory; the baseline
+which reports its wall and CPU times (best of ``--repeat``; the CPU time is the steadier
+figure on a shared machine) and its peak resident memory; the baseline
 is the verifier of commit ``BASELINE`` (read from git, the algorithm before the bit-mask
 products: Fraction-free integer Markov matrices, but the whole CB support row by row and
 one OR per nonzero of S CB S), in the same kind of child, once.  ``reader`` is the
@@ -61,12 +62,12 @@ SUBSET_ENTRIES = 5000
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def best(fn, *, repeat: int) -> tuple[float, object]:
+def best(fn, *, repeat: int, clock=time.perf_counter) -> tuple[float, object]:
     out, times = None, []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         out = fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return min(times), out
 
 
@@ -120,9 +121,14 @@ def child(what: str, path: str, repeat: int) -> None:
     else:
         verify = qg.verify if what == "new" else baseline_verify()
         fn = lambda: verify(path)  # noqa: E731
-    seconds, out = best(fn, repeat=repeat)
+    times = []
+    for _ in range(repeat):
+        wall, cpu = time.perf_counter(), time.process_time()
+        out = fn()
+        times.append((time.perf_counter() - wall, time.process_time() - cpu))
     valid = out.valid if what != "reader" else True
-    print(json.dumps({"seconds": seconds, "valid": valid,
+    print(json.dumps({"seconds": min(t[0] for t in times), "cpu": min(t[1] for t in times),
+                      "valid": valid,
                       "reason": out.reason[:60] if what != "reader" else "",
                       "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))
 
@@ -149,21 +155,20 @@ def scale(*, m: int, N: int, seed: int, repeat: int, baseline: bool, folder: Pat
         new = measure("new", path, repeat)
         reader = measure("reader", path, repeat)
         assert new.get("valid"), new
-        print(f"  new       {new['seconds']:8.2f} s  peak {new['rss'] / 2**30:5.2f} GiB   "
-              f"(best of {repeat}; of which the shared reader "
-              f"{reader['seconds']:.2f} s, the verifier's own {new['seconds'] - reader['seconds']:.2f} s)",
-              flush=True)
+        print(f"  new       {new['seconds']:8.2f} s  (cpu {new['cpu']:7.2f} s)  peak "
+              f"{new['rss'] / 2**30:5.2f} GiB   best of {repeat}; the shared reader alone "
+              f"{reader['seconds']:.2f} s (cpu {reader['cpu']:.2f} s)", flush=True)
         if baseline:
             old = measure("baseline", path, 1)
             if "error" in old:
                 print(f"  baseline  failed: {old['error']}", flush=True)
                 continue
             assert old["valid"], old
-            print(f"  baseline  {old['seconds']:8.2f} s  peak {old['rss'] / 2**30:5.2f} GiB   "
-                  f"(one run)  new is {old['seconds'] / new['seconds']:.1f}x faster, "
-                  f"{old['rss'] / new['rss']:.1f}x less memory; verifier's own part "
-                  f"{(old['seconds'] - reader['seconds']) / max(new['seconds'] - reader['seconds'], 1e-9):.0f}x faster",
-                  flush=True)
+            print(f"  baseline  {old['seconds']:8.2f} s  (cpu {old['cpu']:7.2f} s)  peak "
+                  f"{old['rss'] / 2**30:5.2f} GiB   one run; new is "
+                  f"{old['seconds'] / new['seconds']:.1f}x faster "
+                  f"(cpu {old['cpu'] / new['cpu']:.1f}x), {old['rss'] / new['rss']:.1f}x less "
+                  "memory", flush=True)
 
 
 def main() -> None:

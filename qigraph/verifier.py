@@ -82,8 +82,8 @@ _CHUNK = 512
 """Digits converted by one ``int()`` or ``str()`` call: below 640, the smallest limit
 that ``sys.set_int_max_str_digits`` accepts, so conversions work whatever it is set to."""
 
-_SHORT_BITS = 96
-"""Integers below ``2**96`` (at most 29 digits) are shown whole in messages."""
+_SHORT = 10 ** 30
+"""Integers of at most 30 digits are shown whole in messages."""
 
 Sparse = dict[int, dict[int, Fraction]]
 """A sparse exact matrix: row -> column -> nonzero value."""
@@ -240,7 +240,7 @@ def _int_text(n: int) -> str:
 def _abbreviated(n: int) -> str:
     """``n`` in full when short, else its first 20 digits and its number of digits."""
     sign, n = ("-", -n) if n < 0 else ("", n)
-    if n.bit_length() <= _SHORT_BITS:
+    if n < _SHORT:
         return sign + str(n)
     # floor(n / 10**e) with 22 or 23 digits, from the leading bits, then corrected exactly
     e = int((n.bit_length() - 1) * 0.3010299956639812) - 21
@@ -572,21 +572,21 @@ def _lowest(mask: int) -> int:
 class _Markov:
     r"""The Markov parameters :math:`C A^g B`, exactly, one :math:`g` after another."""
 
-    def __init__(self, A: list[list], B: list[list], C: list[list], *, m: int):
+    def __init__(self, A: list[list], B: list[list], C: list[list], *, m: int, keep: bool):
         (self.A, self.a), (self.B, self.b), (self.C, self.c) = (
             _integer_matrix(M) for M in (A, B, C))
-        self.m = m
+        self.m, self.keep = m, keep
         self._sparse_A, self._sparse_C = _sparse_rows(self.A), _sparse_rows(self.C)
         self.patterns: list[list[int]] = []  # Delta_g, as one m-bit mask per output c
-        self.values: list[list[list[int]]] = []  # C_int A_int^g B_int, when kept
+        self.values: list[list[list[int]]] = []  # C_int A_int^g B_int, if keep
         self._next = self.B  # A_int^g B_int for the next g
 
-    def extend(self, count: int, *, keep: bool) -> None:
+    def extend(self, count: int) -> None:
         """Compute :math:`\\Delta_g` (and, with ``keep``, the values) for ``g < count``."""
         while len(self.patterns) < count:
             M = _combine(self._sparse_C, self._next, self.m)
             self.patterns.append([_mask(row) for row in M])
-            if keep:
+            if self.keep:
                 self.values.append(M)
             self._next = _combine(self._sparse_A, self._next, self.m)
 
@@ -633,15 +633,25 @@ def _combine(P: list[list[tuple[int, int]]], X: list[list[int]], width: int
 _GROUP = 64
 """Byte positions whose tables :func:`_bool_product` holds at once (64 x 256 ORs)."""
 
+_FULL = re.compile(rb"\xff+")
+_NOT_FULL = bytes(range(255)) + b"\x00"
+"""``bytes.translate`` table: a full byte (0xff) becomes 0, the others stay."""
+
 
 def _bool_product(left: list[int], right: list[int]) -> list[int]:
     """The boolean product of two 0/1 matrices given by their rows as bit masks: row ``i``
     of the result is the OR of the rows ``right[l]`` for the bits ``l`` of ``left[i]``.
 
-    Every bit of ``left`` must index a row of ``right``.  For each byte position ``q`` the
-    256 ORs of the rows ``right[8q .. 8q+7]`` are tabulated (each by one OR from a smaller
-    one), and every nonzero byte of a left row costs one look-up and one OR (zero bytes
-    cost nothing): the method of the Four Russians, on Python integers.
+    Every bit of ``left`` must index a row of ``right``.  A left row is read a byte at a
+    time (byte position ``q`` selects among the right rows ``8q .. 8q+7``):
+
+    * a run of full bytes (0xff) from position ``a`` to ``b`` costs two look-ups and two
+      ORs, in a sparse table of the ORs of ``2**j`` consecutive 8-row blocks (built with
+      one OR per entry), so that dense rows cost their number of runs;
+    * every other nonzero byte costs one look-up and one OR, in a table of the 256 ORs of
+      the rows ``8q .. 8q+7`` (each entry one OR from a smaller one): the method of the
+      Four Russians; the tables of :data:`_GROUP` positions are held at once;
+    * zero bytes cost nothing.
 
     Examples
     --------
@@ -651,9 +661,31 @@ def _bool_product(left: list[int], right: list[int]) -> list[int]:
     right = right + [0] * (-len(right) % 8)
     positions = len(right) // 8
     out = [0] * len(left)
-    lefts = [(i, x.to_bytes((x.bit_length() + 7) // 8, "little"))
-             for i, x in enumerate(left) if x]
+    lefts = []
+    sparse: list[list[int]] = []  # sparse[j][q]: OR of the rows 8q .. 8(q + 2**j) - 1
+    for i, x in enumerate(left):
+        if not x:
+            continue
+        b = x.to_bytes((x.bit_length() + 7) // 8, "little")
+        if b.count(255):
+            if not sparse:
+                sparse.append([reduce(or_, right[8 * q:8 * q + 8]) for q in range(positions)])
+                while 2 ** len(sparse) <= positions:
+                    row, half = sparse[-1], 2 ** (len(sparse) - 1)
+                    sparse.append(list(map(or_, row[:len(row) - half], row[half:])))
+            acc = 0
+            for run in _FULL.finditer(b):
+                a, e = run.span()
+                j = (e - a).bit_length() - 1
+                acc |= sparse[j][a] | sparse[j][e - 2 ** j]
+            out[i] = acc
+            b = b.translate(_NOT_FULL).rstrip(b"\x00")
+        if b:
+            lefts.append((i, b))
     for g0 in range(0, positions, _GROUP):
+        lefts = [(i, b) for i, b in lefts if len(b) > g0]
+        if not lefts:
+            break
         g1 = min(g0 + _GROUP, positions)
         flat: list[int] = []
         for q in range(g0, g1):
@@ -663,7 +695,6 @@ def _bool_product(left: list[int], right: list[int]) -> list[int]:
             flat += table
         look = flat.__getitem__
         offsets = range(0, 256 * (g1 - g0), 256)
-        lefts = [(i, b) for i, b in lefts if len(b) > g0]
         for i, b in lefts:
             part = b[g0:g1]
             out[i] = reduce(or_, map(look, map(add, compress(offsets, part),
@@ -705,7 +736,9 @@ class _Certificate:
             raise exc.within(prefix="problem") from None
         plant, structure = problem.plant, problem.structure
         self.N, self.m, self.p = structure.horizon, plant.m, plant.p
-        self.markov = _Markov(plant.A.tolist(), plant.B.tolist(), plant.C.tolist(), m=self.m)
+        self.qi = top["qi"]  # the QI test needs the patterns only, not the values
+        self.markov = _Markov(plant.A.tolist(), plant.B.tolist(), plant.C.tolist(), m=self.m,
+                              keep=not self.qi)
         self.rows, self.cols = self.m * (self.N + 1), self.p * (self.N + 1)
         self._stacked = structure.stacked()
         if tuple(self._stacked.shape) != (self.rows, self.cols):
@@ -714,7 +747,6 @@ class _Certificate:
                                     found=f"shape {tuple(self._stacked.shape)}")
         self._masks: dict[int, int] = {}
         self._cb_rows: dict[int, dict[int, Fraction]] = {}
-        self.qi = top["qi"]
         if self.qi:
             self._read_qi(top)
         else:
@@ -820,7 +852,7 @@ class _Certificate:
         (block :math:`(h, l)` is :math:`C A^{h-l-1} B` for :math:`l < h`)."""
         if i not in self._cb_rows:
             (h, c), m, markov = divmod(i, self.p), self.m, self.markov
-            markov.extend(h, keep=True)
+            markov.extend(h)
             row = {}
             for l in range(h):  # noqa: E741 - the paper's l
                 g = h - l - 1
@@ -891,7 +923,7 @@ class _Certificate:
              "Theorem 1", f"the violation (k, h, g, j) = {(k, h, g, j)} is outside the ranges "
              f"of Theorem 1 for horizon {N} (1 <= k <= N-1, 0 <= j <= k-1, j+1 <= h <= k, "
              "0 <= g <= h-j-1)")
-        self.markov.extend(g + 1, keep=True)
+        self.markov.extend(g + 1)
         x = self.markov.value(g, c, d)
         need((k * m + a) in range(self.rows) and self.in_s(k * m + a, h * p + c),
              f"S_{{{k},{h}}}[{a}, {c}] = 1",
@@ -953,7 +985,7 @@ class _Certificate:
             raise _Failed(f"{len(self.patterns)} Markov patterns recorded, expected "
                           f"Delta_0..Delta_{N - 2} ({max(N - 1, 0)}) for horizon {N}")
         markov = self.markov
-        markov.extend(N - 1, keep=False)
+        markov.extend(N - 1)
         for g, (claimed, computed) in enumerate(zip(self.patterns, markov.patterns[:N - 1],
                                                           strict=True)):
             for c, (x, y) in enumerate(zip(claimed, computed, strict=True)):
@@ -975,7 +1007,7 @@ class _Certificate:
         masks = _row_masks(self._stacked)
         used = reduce(or_, masks, 0).bit_length()  # rows of T that S can select
         blocks = -(-used // p)  # block rows h of CB needed
-        markov.extend(blocks - 1, keep=False)  # Delta_g for g < h <= blocks - 1
+        markov.extend(blocks - 1)  # Delta_g for g < h <= blocks - 1
         cb_rows, row = [], [0] * p
         for h in range(blocks):  # row (h, c) of Struct(CB): blocks (h, l) = Delta_{h-l-1}
             if h:

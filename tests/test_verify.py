@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
@@ -479,8 +479,12 @@ def test_a_long_integer_in_a_problem_tree_is_the_readers_to_judge():
 
 
 @settings(max_examples=examples(100))
-@given(st.integers(0, 10 ** 12000) | st.integers(0, 10 ** 700),
+@given(st.integers(0, 10 ** 12000) | st.integers(0, 10 ** 700) | st.integers(0, 10 ** 32),
        st.integers(0, 3000))
+@example(10 ** 30 - 1, 0)
+@example(10 ** 30, 0)
+@example(10 ** 1024, 1)
+@example(10 ** 1024 - 1, 0)
 def test_digit_conversions_of_any_length(n, zeros):
     """The verifier's own conversions against the decimal module (exact at any length),
     across chunk boundaries, and with leading zeros."""
@@ -492,7 +496,7 @@ def test_digit_conversions_of_any_length(n, zeros):
     assert _digits(n) == text
     assert _parse_digits("0" * zeros + text) == n
     shown = _show_number(-n)
-    if len(text) <= 28:
+    if len(text) <= 30:
         assert shown == str(-n)
     else:
         assert shown == f"-{text[:20]}... ({len(text)} digits)"
