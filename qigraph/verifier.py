@@ -364,8 +364,10 @@ _DECODER = json.JSONDecoder(parse_float=_FloatText, parse_constant=_bad_constant
 _LONG_DECODER = json.JSONDecoder(parse_float=_FloatText, parse_int=_json_int,
                                  parse_constant=_bad_constant, object_pairs_hook=_unique_keys)
 _SPACE = re.compile(r"[ \t\n\r]*")
-_TOKEN = re.compile(r'[^"{}]*(?:("[^"\\]*(?:\\.[^"\\]*)*")|([{}]))', re.DOTALL)
-"""Everything up to the next JSON string or brace: enough to find where an object ends."""
+_TOKEN = re.compile(r'[^"{}]*+(?:("[^"\\]*+(?:\\.[^"\\]*+)*+")|([{}]))', re.DOTALL)
+"""Everything up to the next JSON string or brace, matched where the last one ended (never
+searched for: a search would try again after every character of an unterminated string,
+in quadratic time)."""
 
 
 def _read(path: Path) -> dict:
@@ -434,8 +436,9 @@ def _scan(text: str, pos: int):
 
 def _object_text(text: str, start: int) -> tuple[_ProblemText, int]:
     """The JSON object starting at ``start``, as text, and where it ends."""
-    depth, keys = 0, []
-    for token in _TOKEN.finditer(text, start):
+    depth, keys, pos = 0, [], start
+    while token := _TOKEN.match(text, pos):
+        pos = token.end()
         string, brace = token.group(1, 2)
         if brace == "{":
             depth += 1
