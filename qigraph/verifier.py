@@ -19,9 +19,11 @@ numpy, no python-flint and nothing of qigraph.binary, qigraph.qi or the plant's 
   left rows are built by the block Toeplitz recurrence
   :math:`\mathbf{CB}_{h+1,c} = (\mathbf{CB}_{h,c} \ll m) \mid \Delta_h[c]` (block
   :math:`(h, l)` of :math:`\mathbf{CB}` is :math:`C A^{h-l-1} B`), and then
-  :math:`\mathbf S\,\mathbf T`; each product looks up, for every nonzero byte of a left
-  row, the OR of the eight right rows that the byte selects, from tables of 256 ORs per
-  byte position (the method of the Four Russians), with C-level iterators;
+  :math:`\mathbf S\,\mathbf T`; each product reads a left row a byte at a time (a byte
+  selects among eight right rows): a run of full bytes costs two look-ups in a sparse
+  table of ORs of consecutive blocks of eight rows, every other nonzero byte one look-up
+  in a table of the 256 ORs of its eight rows (the method of the Four Russians), a zero
+  byte nothing, with C-level iterators; no dense matrix, no Fraction;
 * for a not-QI claim, sparse exact products with :class:`~fractions.Fraction` for
   :math:`\mathbf L\,\mathbf{CB}\,\mathbf L'`, the Youla map
   :math:`Q(\mathbf L) = \mathbf L(I - \mathbf{CB}\,\mathbf L)^{-1}` and its inverse
@@ -242,13 +244,17 @@ def _abbreviated(n: int) -> str:
     sign, n = ("-", -n) if n < 0 else ("", n)
     if n < _SHORT:
         return sign + str(n)
-    # floor(n / 10**e) with 22 or 23 digits, from the leading bits, then corrected exactly
+    # floor(n / 10**e), of 22 or 23 digits: for a long n from the leading 128 bits of P
+    # (at most the quotient, and within 2 of it), then corrected exactly
     e = int((n.bit_length() - 1) * 0.3010299956639812) - 21
     P = 10 ** e
-    s = max(P.bit_length() - 128, 0)
-    lead = (n >> s) // ((P >> s) + 1)  # at most floor(n / P), and within 2 of it
-    while (lead + 1) * P <= n:
-        lead += 1
+    s = P.bit_length() - 128
+    if s <= 0:
+        lead = n // P
+    else:
+        lead = (n >> s) // ((P >> s) + 1)
+        while (lead + 1) * P <= n:
+            lead += 1
     digits = str(lead)
     return f"{sign}{digits[:20]}... ({e + len(digits)} digits)"
 
@@ -559,7 +565,7 @@ def _row_masks(stacked) -> list[int]:
     for r0 in range(0, rows, _ROWS_AT_ONCE):
         raw = stacked[r0:r0 + _ROWS_AT_ONCE].astype(bool, copy=False).tobytes()
         out += [int(raw[r * cols:(r + 1) * cols].translate(_BITS)[::-1] or b"0", 2)
-                for r in range(len(raw) // cols if cols else min(rows - r0, _ROWS_AT_ONCE))]
+                for r in range(min(_ROWS_AT_ONCE, rows - r0))]
     return out
 
 

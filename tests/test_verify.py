@@ -502,6 +502,18 @@ def test_digit_conversions_of_any_length(n, zeros):
         assert shown == f"-{text[:20]}... ({len(text)} digits)"
 
 
+def test_abbreviations_at_every_length_and_power_boundary():
+    from decimal import Decimal
+
+    from qigraph.verifier import _show_number
+
+    for k in range(25, 400):
+        for n in (10 ** k - 1, 10 ** k, 10 ** k + 1, 2 ** k, 3 ** k, 7 ** k - 1):
+            text = str(Decimal(n))
+            expected = text if len(text) <= 30 else f"{text[:20]}... ({len(text)} digits)"
+            assert _show_number(n) == expected, n
+
+
 # -- the fast paths against the definition ---------------------------------------------------
 
 @settings(max_examples=examples(100))
