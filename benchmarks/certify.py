@@ -157,7 +157,8 @@ def scale(*, m: int, N: int, seed: int, repeat: int, baseline: bool, folder: Pat
         assert new.get("valid"), new
         print(f"  new       {new['seconds']:8.2f} s  (cpu {new['cpu']:7.2f} s)  peak "
               f"{new['rss'] / 2**30:5.2f} GiB   best of {repeat}; the shared reader alone "
-              f"{reader['seconds']:.2f} s (cpu {reader['cpu']:.2f} s)", flush=True)
+              f"{reader['seconds']:.2f} s (cpu {reader['cpu']:.2f} s), peak "
+              f"{reader['rss'] / 2**30:.2f} GiB", flush=True)
         if baseline:
             old = measure("baseline", path, 1)
             if "error" in old:
