@@ -642,9 +642,9 @@ def _combine(P: list[list[tuple[int, int]]], X: list[list[int]], width: int
 _GROUP = 64
 """Byte positions whose tables :func:`_bool_product` holds at once (64 x 256 ORs)."""
 
-_FULL = re.compile(rb"\xff+")
-_NOT_FULL = bytes(range(255)) + b"\x00"
-"""``bytes.translate`` table: a full byte (0xff) becomes 0, the others stay."""
+_RUN = 4
+_FULL = re.compile(rb"\xff{%d,}" % _RUN)
+"""A run of at least :data:`_RUN` full bytes (shorter ones are cheaper looked up)."""
 
 
 def _bool_product(left: list[int], right: list[int]) -> list[int]:
@@ -654,9 +654,9 @@ def _bool_product(left: list[int], right: list[int]) -> list[int]:
     Every bit of ``left`` must index a row of ``right``.  A left row is read a byte at a
     time (byte position ``q`` selects among the right rows ``8q .. 8q+7``):
 
-    * a run of full bytes (0xff) from position ``a`` to ``b`` costs two look-ups and two
-      ORs, in a sparse table of the ORs of ``2**j`` consecutive 8-row blocks (built with
-      one OR per entry), so that dense rows cost their number of runs;
+    * a run of :data:`_RUN` or more full bytes (0xff), from position ``a`` to ``b``, costs
+      two look-ups and two ORs in a sparse table of the ORs of ``2**j`` consecutive 8-row
+      blocks (built with one OR per entry), so that dense rows cost their number of runs;
     * every other nonzero byte costs one look-up and one OR, in a table of the 256 ORs of
       the rows ``8q .. 8q+7`` (each entry one OR from a smaller one): the method of the
       Four Russians; the tables of :data:`_GROUP` positions are held at once;
@@ -676,19 +676,20 @@ def _bool_product(left: list[int], right: list[int]) -> list[int]:
         if not x:
             continue
         b = x.to_bytes((x.bit_length() + 7) // 8, "little")
-        if b.count(255):
+        if b"\xff" * _RUN in b:
             if not sparse:
                 sparse.append([reduce(or_, right[8 * q:8 * q + 8]) for q in range(positions)])
                 while 2 ** len(sparse) <= positions:
                     row, half = sparse[-1], 2 ** (len(sparse) - 1)
                     sparse.append(list(map(or_, row[:len(row) - half], row[half:])))
-            acc = 0
+            acc, rest = 0, bytearray(b)
             for run in _FULL.finditer(b):
                 a, e = run.span()
                 j = (e - a).bit_length() - 1
                 acc |= sparse[j][a] | sparse[j][e - 2 ** j]
+                rest[a:e] = bytes(e - a)
             out[i] = acc
-            b = b.translate(_NOT_FULL).rstrip(b"\x00")
+            b = bytes(rest).rstrip(b"\x00")
         if b:
             lefts.append((i, b))
     for g0 in range(0, positions, _GROUP):

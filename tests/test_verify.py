@@ -519,11 +519,12 @@ def test_abbreviations_at_every_length_and_power_boundary():
 @settings(max_examples=examples(100))
 @given(st.integers(1, 40), st.integers(0, 700), st.integers(1, 2 ** 10), st.data())
 def test_bool_product_is_the_boolean_product(rows, inner, group, data):
-    """The Four-Russians product against sets, across byte and table-group boundaries
-    (the group size is drawn small, so that small matrices cross several groups)."""
+    """The Four-Russians product, with its runs of full bytes (dense rows), against sets,
+    across byte and table-group boundaries (the group size is drawn small, so that small
+    matrices cross several groups)."""
     import qigraph.verifier as V
 
-    density = data.draw(st.sampled_from((0.02, 0.3, 0.9)))
+    density = data.draw(st.sampled_from((0.02, 0.3, 0.9, 0.99, 1.0)))
     rng = __import__("random").Random(data.draw(st.integers(0, 2 ** 32)))
     width = data.draw(st.integers(1, 200))
     right = [sum(1 << s for s in range(width) if rng.random() < density) for _ in range(inner)]
