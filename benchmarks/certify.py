@@ -62,12 +62,12 @@ SUBSET_ENTRIES = 5000
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def best(fn, *, repeat: int, clock=time.perf_counter) -> tuple[float, object]:
+def best(fn, *, repeat: int) -> tuple[float, object]:
     out, times = None, []
     for _ in range(repeat):
-        t = clock()
+        t = time.perf_counter()
         out = fn()
-        times.append(clock() - t)
+        times.append(time.perf_counter() - t)
     return min(times), out
 
 
@@ -103,12 +103,13 @@ def baseline_verify():
     """The ``verify`` of commit :data:`BASELINE`, loaded from git as a module of qigraph."""
     source = subprocess.run(["git", "show", f"{BASELINE}:qigraph/verifier.py"], cwd=ROOT,
                             capture_output=True, text=True, check=True).stdout
-    path = Path(tempfile.mkdtemp()) / "verifier_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("qigraph._verifier_baseline", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # for its dataclass
-    spec.loader.exec_module(module)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "verifier_baseline.py"
+        path.write_text(source)
+        spec = importlib.util.spec_from_file_location("qigraph._verifier_baseline", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # for its dataclass
+        spec.loader.exec_module(module)
     return module.verify
 
 
