@@ -34,8 +34,9 @@ from common import measure, random_case, summary
 
 import qigraph as qg
 from qigraph.explain import explain
+from qigraph.methods import METHODS
 from qigraph.nearest import closure
-from qigraph.qi import METHODS, decide
+from qigraph.qi import decide
 
 SIZES = ((10, 40), (20, 40), (20, 80), (40, 80), (40, 160))
 """(m = p = n, N): 410 to 6,440 stacked rows."""

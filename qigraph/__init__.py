@@ -25,10 +25,12 @@ from .classes import (
 from .errors import InvalidInputError, QIGraphError
 from .graph import time_expanded_graph
 from .io import Problem, dump, load, loads
+from .methods import METHODS
 from .nearest import closure, maximal_subset, maximum_subset
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
-from .qi import METHODS, Inequality, check, theorem_inequalities
+from .qi import Inequality, check, theorem_inequalities
 from .report import QIReport, Violation
+from .sampling import Witness
 from .structure import InformationStructure
 from .symbolic import SymbolicPlant
 from .synthesis import Control, Disturbance, NotQIError, Synthesis, solve
@@ -53,6 +55,7 @@ __all__ = [
     "SymbolicPlant",
     "Synthesis",
     "Violation",
+    "Witness",
     "VerifyResult",
     "certify",
     "check",

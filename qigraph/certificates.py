@@ -63,6 +63,7 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 from .io import Problem
+from .methods import theorem_count
 from .output import write_output
 from .plant import Plant, as_plant, require_compatible
 from .qi import check
@@ -73,19 +74,6 @@ __all__ = ["FORMAT", "certify", "certificate_text", "write_certificate", "theore
 
 FORMAT = "qigraph-certificate/1"
 """The ``format`` string of the certificates this version writes and reads."""
-
-
-def theorem_count(horizon: int) -> int:
-    r"""The number of Theorem 1's block inequalities for horizon :math:`N`: the tuples
-    :math:`(k, j, h, g)` with :math:`1 \le k \le N-1`, :math:`0 \le j \le k-1`,
-    :math:`j+1 \le h \le k`, :math:`0 \le g \le h-j-1`.
-
-    Examples
-    --------
-    >>> [theorem_count(N) for N in range(1, 6)]
-    [0, 1, 5, 15, 35]
-    """
-    return sum((k - j) * (k - j + 1) // 2 for k in range(1, horizon) for j in range(k))
 
 
 def certify(plant: Plant, structure: InformationStructure, *, arithmetic: str = "exact"

@@ -43,7 +43,6 @@ that need no evidence.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,14 +50,14 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
-from .limits import MAX_PAIRS, check_count
+from .methods import METHODS, Method, Outcome, get_method, register_method, theorem_count
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
 from .report import QIReport, Violation, inequality_text
 from .structure import InformationStructure
 
-__all__ = ["check", "decide", "check_patterns", "METHODS", "DECIDING_METHODS",
-           "PATTERN_METHODS", "Inequality", "theorem_inequalities"]
+__all__ = ["check", "decide", "check_patterns", "deciding_methods", "pattern_methods",
+           "Inequality", "theorem_inequalities"]
 
 MAX_VIOLATIONS = 1000
 """Default cap on the violations a report lists (all are counted)."""
@@ -77,7 +76,7 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     structure : InformationStructure
         With ``structure.inputs == plant.m`` and ``structure.outputs == plant.p``.
     method : str
-        One of :data:`METHODS` or ``"auto"``.
+        A registered method (:data:`qigraph.methods.METHODS`) or ``"auto"``.
     arithmetic : {"exact", "structural", "numeric"}
         How the Markov patterns :math:`\Delta_g` are computed.
     rtol : float
@@ -93,6 +92,9 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     Returns
     -------
     QIReport
+        ``inequalities`` is the number of Theorem 1's block inequalities whichever
+        method answered; ``examined`` is the method's own work, in its unit
+        (:attr:`qigraph.methods.Method.unit`).
 
     Examples
     --------
@@ -124,43 +126,53 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     >>> qg.check(plant, st, method="sampling", rng=0).miss_probability
     Fraction(1, 2147483648)
     """
-    if not isinstance(method, str) or (method != "auto" and method not in METHODS):
-        raise InvalidInputError("method", expected="one of " + ", ".join(["auto", *METHODS]),
-                                found=show(method))
     if not isinstance(arithmetic, str) or arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
                                 found=show(arithmetic))
+    spec = None if method == "auto" else get_method(method)
     rtol = check_rtol(rtol)
-    if method != "sampling" and (rng is not None or samples is not None):
-        raise InvalidInputError("rng" if rng is not None else "samples",
-                                expected="only with method 'sampling'", found=f"method {method!r}")
-    if method in ("sampling", "symbolic") and arithmetic != "exact":
-        raise InvalidInputError("arithmetic", expected=f"'exact' with method {method!r}",
-                                found=repr(arithmetic))
-    if method == "symbolic":
-        from .symbolic import analyze
-
-        _check_limit(max_violations)
-        return analyze(plant, structure, max_violations=max_violations)
-    plant = as_plant(plant)
-    require_compatible(plant, structure)
+    options = {key: value for key, value in (("rng", rng), ("samples", samples))
+               if value is not None}
+    for key in options:
+        if spec is None or key not in spec.options:
+            users = [m.name for m in METHODS.values() if key in m.options]
+            raise InvalidInputError(key, expected="only with method " + ", ".join(
+                repr(name) for name in users), found=f"method {method!r}")
+    if spec is not None and arithmetic not in spec.arithmetics:
+        raise InvalidInputError("arithmetic", expected=" or ".join(
+            repr(a) for a in spec.arithmetics) + f" with method {method!r}",
+            found=repr(arithmetic))
     _check_limit(max_violations)
-    if method == "sampling":
-        return _sampling(plant, structure, rng=rng, samples=samples, limit=max_violations)
-    if method == "auto":
-        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
-    spec = METHODS[method]
-    deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
-                                   arithmetic=arithmetic, rtol=rtol)
-    count, violated, violations = spec.run(plant, structure, deltas, limit=max_violations)
+    if spec is None or not spec.symbolic_plants:
+        plant = as_plant(plant)
+        require_compatible(plant, structure)
+    if spec is None:
+        spec = _auto(structure)
+    deltas = None if spec.patterns is None else plant.markov_patterns(
+        spec.patterns(structure.horizon, plant.n), arithmetic=arithmetic, rtol=rtol)
+    out = spec.run(plant, structure, deltas, limit=max_violations, **options)
     return QIReport(
-        qi=not violated, method=method, arithmetic=arithmetic, inequalities=count,
-        violations=tuple(violations), violated_entries=violated,
-        tolerance=float(rtol) if arithmetic == "numeric" else None)
+        qi=not out.violated, method=spec.name, arithmetic=arithmetic,
+        inequalities=theorem_count(structure.horizon), examined=out.examined,
+        violations=tuple(out.violations), violated_entries=out.violated,
+        tolerance=float(rtol) if arithmetic == "numeric" else None, **out.details)
 
 
-DECIDING_METHODS = ("theorem", "product", "elementwise", "graph", "corollary")
-"""The methods :func:`decide` runs: the exact ones that need only the Markov patterns."""
+def _auto(structure: InformationStructure) -> Method:
+    """``auto``: the class's reduced test when it has one, else the product test."""
+    return METHODS["corollary" if structure.kind in REDUCED_TESTS else "product"]
+
+
+def deciding_methods() -> tuple[str, ...]:
+    """The methods :func:`decide` runs: the exact ones that need only the Markov
+    patterns of a rational plant.
+
+    Examples
+    --------
+    >>> deciding_methods()
+    ('theorem', 'product', 'elementwise', 'graph', 'corollary')
+    """
+    return tuple(name for name, m in METHODS.items() if m.decides)
 
 
 def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto",
@@ -180,7 +192,7 @@ def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto
     plant : Plant
     structure : InformationStructure
     method : str
-        One of :data:`DECIDING_METHODS` or ``"auto"`` (as in :func:`check`).
+        One of :func:`deciding_methods` or ``"auto"`` (as in :func:`check`).
     arithmetic : {"exact", "structural", "numeric"}
     rtol : float
         Relative tolerance of the ``numeric`` arithmetic.
@@ -198,19 +210,17 @@ def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto
     >>> decide(qg.Plant([[0]], [[1]]), qg.sensing([[1]], horizon=3), method="theorem")
     True
     """
-    if method != "auto" and method not in DECIDING_METHODS:
+    if method != "auto" and method not in deciding_methods():
         raise InvalidInputError("method", expected="one of " + ", ".join(
-            ["auto", *DECIDING_METHODS]), found=repr(method))
+            ["auto", *deciding_methods()]), found=show(method))
     if arithmetic not in ARITHMETICS:
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
-                                found=repr(arithmetic))
+                                found=show(arithmetic))
     require_compatible(plant, structure)
-    if method == "auto":
-        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
-    spec = METHODS[method]
+    spec = _auto(structure) if method == "auto" else METHODS[method]
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
-    return not spec.run(plant, structure, deltas, limit=0)[1]
+    return not spec.run(plant, structure, deltas, limit=0).violated
 
 
 def _check_limit(max_violations) -> None:
@@ -220,24 +230,16 @@ def _check_limit(max_violations) -> None:
                                 found=repr(max_violations))
 
 
-def _sampling(plant: Plant, structure: InformationStructure, *, rng, samples: int | None,
-              limit: int | None) -> QIReport:
-    from .sampling import DEFAULT_SAMPLES, miss_probability, sample
+def pattern_methods() -> tuple[str, ...]:
+    """The methods :func:`check_patterns` runs: those that need the patterns and nothing
+    else of the plant.
 
-    samples = DEFAULT_SAMPLES if samples is None else check_count(
-        samples, key="samples", minimum=1, maximum=MAX_PAIRS, cap="qigraph.limits.MAX_PAIRS")
-    out = sample(plant, structure, rng=rng, limit=limit, samples=samples)
-    found = out.witness is not None
-    return QIReport(
-        qi=not found, method="sampling", arithmetic="exact", inequalities=out.samples,
-        violations=out.violations, violated_entries=out.violated_entries,
-        seed=out.seed, samples=out.samples, witness=out.witness,
-        miss_probability=None if found else miss_probability(out.samples))
-
-
-PATTERN_METHODS = ("theorem", "product", "elementwise", "graph")
-"""The methods :func:`check_patterns` runs: those that need the patterns and nothing else
-of the plant."""
+    Examples
+    --------
+    >>> pattern_methods()
+    ('theorem', 'product', 'elementwise', 'graph')
+    """
+    return tuple(name for name, m in METHODS.items() if m.decides and not m.needs_plant)
 
 
 def check_patterns(structure: InformationStructure, deltas, *, method: str = "theorem",
@@ -256,7 +258,7 @@ def check_patterns(structure: InformationStructure, deltas, *, method: str = "th
         :math:`\Delta_0, \Delta_1, \dots`; at least :math:`N - 1` of them
         (:math:`N` for ``elementwise``); extra ones are not used.
     method : str
-        One of :data:`PATTERN_METHODS`.
+        One of :func:`pattern_methods`.
     arithmetic : str
         How the patterns were computed, recorded in the report.
     max_violations : int or None
@@ -277,38 +279,39 @@ def check_patterns(structure: InformationStructure, deltas, *, method: str = "th
     >>> report.qi, report.violations
     (False, (Violation(k=2, h=2, g=1, j=0, a=1, c=1, d=0, b=0),))
     """
-    if method not in PATTERN_METHODS:
-        raise InvalidInputError("method", expected="one of " + ", ".join(PATTERN_METHODS),
-                                found=repr(method))
+    if method not in pattern_methods():
+        raise InvalidInputError("method", expected="one of " + ", ".join(pattern_methods()),
+                                found=show(method))
     if not isinstance(structure, InformationStructure):
         raise InvalidInputError("structure", expected="a qigraph.InformationStructure",
                                 found=type(structure).__name__)
     _check_limit(max_violations)
     N, m, p = structure.horizon, structure.inputs, structure.outputs
-    needed = METHODS[method].patterns(N, 0)
+    spec = METHODS[method]
+    needed = spec.patterns(N, 0)
     deltas = list(deltas)
     if len(deltas) < needed:
         raise InvalidInputError("deltas", expected=f"at least {needed} patterns for horizon {N}",
                                 found=f"{len(deltas)}")
     deltas = [binary.as_binary(D, key=f"deltas[{g}]", shape=(p, m))
               for g, D in enumerate(deltas[:needed])]
-    count, violated, violations = METHODS[method].run(None, structure, deltas,
-                                                       limit=max_violations)
-    return QIReport(qi=not violated, method=method, arithmetic=arithmetic, inequalities=count,
-                    violations=tuple(violations), violated_entries=violated)
+    out = spec.run(None, structure, deltas, limit=max_violations)
+    return QIReport(qi=not out.violated, method=method, arithmetic=arithmetic,
+                    inequalities=theorem_count(N), examined=out.examined,
+                    violations=tuple(out.violations), violated_entries=out.violated)
 
 
 # -- the methods -------------------------------------------------------------------------
-# Each returns (conditions examined, violated entries, the violations of the first `limit`
-# violated entries (k, j, a, b) in order, one each); `limit=0` (decide) lists none, and
-# the vectorised methods then look for no witness at all.
+# Each returns an Outcome: the conditions examined, the violated entries, the violations
+# of the first `limit` violated entries (k, j, a, b) in order, one each; `limit=0`
+# (decide) lists none, and the vectorised methods then look for no witness at all.
 
 Found = dict[tuple[int, int, int, int], Violation]
-Outcome = tuple[int, int, list[Violation]]
 
 
-def _first(found: Found, limit: int | None) -> tuple[int, list[Violation]]:
-    return len(found), [] if limit == 0 else [found[key] for key in sorted(found)[:limit]]
+def _first(examined: int, found: Found, limit: int | None) -> Outcome:
+    listed = () if limit == 0 else tuple(found[key] for key in sorted(found)[:limit])
+    return Outcome(examined, len(found), listed)
 
 
 def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
@@ -345,14 +348,14 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
                 parts.append(_table(np.full_like(a, k), np.full_like(a, h), np.full_like(a, g),
                                     j, a, c, d, b))
         violated += int(np.count_nonzero(done))
-    return count, violated, _violations(_in_order(parts, limit))
+    return Outcome(count, violated, _violations(_in_order(parts, limit)))
 
 
 def _product(plant: Plant, structure: InformationStructure, deltas, *,
              limit: int | None) -> Outcome:
     N = structure.horizon
     violated, table = _product_table(structure, deltas, limit=limit)
-    return N * (N - 1) // 2, violated, _violations(table)
+    return Outcome(N * (N - 1) // 2, violated, _violations(table))
 
 
 def _product_table(structure: InformationStructure, deltas, *, limit: int | None
@@ -489,8 +492,8 @@ def _in_order(parts: list[np.ndarray], limit: int | None) -> np.ndarray:
     return table[np.lexsort(table[:, [7, 4, 3, 0]].T)][:limit]
 
 
-def _violations(table: np.ndarray) -> list[Violation]:
-    return [Violation(*row) for row in table.tolist()]
+def _violations(table: np.ndarray) -> tuple[Violation, ...]:
+    return tuple(Violation(*row) for row in table.tolist())
 
 
 def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
@@ -532,19 +535,19 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
         parts.append(np.stack([r, s, np.full_like(r, i), np.full_like(r, jj)], axis=1))
     violated = int(np.count_nonzero(done))
     if not parts or limit == 0:
-        return count, violated, []
+        return Outcome(count, violated)
     r, s, i, jj = np.concatenate(parts).T
     (k, a), (j, b), (h, c), (l, d) = (  # noqa: E741
         np.divmod(r, m), np.divmod(s, p), np.divmod(i, p), np.divmod(jj, m))
-    return count, violated, _violations(_in_order([_table(k, h, h - l - 1, j, a, c, d, b)],
-                                                  limit))
+    return Outcome(count, violated, _violations(_in_order(
+        [_table(k, h, h - l - 1, j, a, c, d, b)], limit)))
 
 
 def _graph(plant: Plant, structure: InformationStructure, deltas, *,
            limit: int | None) -> Outcome:
     from .graph import from_patterns, path_closure
 
-    return path_closure(from_patterns(structure, deltas), max_violations=limit)
+    return Outcome(*path_closure(from_patterns(structure, deltas), max_violations=limit))
 
 
 def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
@@ -557,30 +560,38 @@ def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
             found=f"class {structure.kind!r}; use method 'theorem' or 'auto'")
     count, violations = test(structure, deltas, n=plant.n)
     if isinstance(violations, EntryViolations):  # one per violated entry, in order, on demand
-        return count, len(violations), list(violations[:limit])
+        return Outcome(count, len(violations), tuple(violations[:limit]))
     found: Found = {}
     for v in violations:
         found.setdefault(v.entry, v)
-    return count, *_first(found, limit)
+    return _first(count, found, limit)
 
 
-@dataclass(frozen=True)
-class _Method:
-    run: Callable | None  # None: check() runs the method itself
-    patterns: Callable[[int, int], int]  # (horizon N, states n) -> patterns Delta_g needed
+def _before_last(N: int, n: int) -> int:
+    return max(N - 1, 0)  # Delta_0 .. Delta_{N-2}
 
 
-METHODS: dict[str, _Method] = {
-    "theorem": _Method(_theorem, lambda N, n: max(N - 1, 0)),
-    "product": _Method(_product, lambda N, n: max(N - 1, 0)),
-    "elementwise": _Method(_elementwise, lambda N, n: N),
-    "graph": _Method(_graph, lambda N, n: max(N - 1, 0)),
-    "corollary": _Method(_corollary, lambda N, n: max(min(n, N - 1), 0)),
-    "sampling": _Method(None, lambda N, n: 0),
-    "symbolic": _Method(None, lambda N, n: max(N - 1, 0)),
-}
-"""The methods of :func:`check`, by name (``sampling`` and ``symbolic`` are run by
-:mod:`qigraph.sampling` and :mod:`qigraph.symbolic`)."""
+for _method in (
+    Method("theorem", _theorem, ("block inequality of Theorem 1",
+                                 "block inequalities of Theorem 1"),
+           "Theorem 1: S_{k,h} Delta_g S_{h-g-1,j} <= S_{k,j}, one block product per "
+           "(k, h, g)", patterns=_before_last),
+    Method("product", _product, ("block inequality Phi_{k,j} <= S_{k,j}",
+                                 "block inequalities Phi_{k,j} <= S_{k,j}"),
+           "the stacked test bold S bold Delta bold S <= bold S, bit-packed",
+           patterns=_before_last),
+    Method("elementwise", _elementwise, ("scalar condition", "scalar conditions"),
+           "Rotkowitz and Lall's entrywise test, one nonzero of bold Delta at a time",
+           patterns=lambda N, n: N),
+    Method("graph", _graph, ("information-plant-information path",
+                             "information-plant-information paths"),
+           "path closure on the time-expanded graph", patterns=_before_last),
+    Method("corollary", _corollary, ("inequality of the class's reduced test",
+                                     "inequalities of the class's reduced test"),
+           "the reduced test of the structure's class", needs_plant=True,
+           patterns=lambda N, n: max(min(n, N - 1), 0)),
+):
+    register_method(_method)
 
 
 # -- Theorem 1 spelled out -----------------------------------------------------------------

@@ -101,12 +101,9 @@ class QIReport:
     arithmetic : str
         ``"exact"``, ``"structural"`` or ``"numeric"``.
     inequalities : int
-        How many conditions the method examined, in the method's own unit: block
-        inequalities of Theorem 1 (``theorem``), block inequalities
-        :math:`\\Phi_{k,j} \\le S_{k,j}` (``product``), scalar conditions
-        (``elementwise``), information-plant-information paths (``graph``), reduced
-        inequalities (``corollary``), sampled pairs (``sampling``), block inequalities
-        of Theorem 1 on the generic patterns (``symbolic``).
+        The number of Theorem 1's block inequalities for the structure's horizon
+        (:func:`qigraph.methods.theorem_count`): the size of the question, the same
+        whichever method answered.
     violations : tuple of Violation
         One violation per violated entry :math:`(k, j, a, b)`, sorted by entry, at most
         ``max_violations`` of them.  Empty iff ``qi``.
@@ -127,6 +124,12 @@ class QIReport:
         ``sampling``: the counterexample :math:`\\mathbf L, \\mathbf L'`.
     conditions : tuple of qigraph.symbolic.Condition or None
         ``symbolic``: for each irreducible factor of a Markov entry, what vanishing does.
+    examined : int
+        The method's own work, in its unit (:attr:`qigraph.methods.Method.unit`): block
+        inequalities of Theorem 1 (``theorem``, ``symbolic``), block inequalities
+        :math:`\\Phi_{k,j} \\le S_{k,j}` (``product``), scalar conditions
+        (``elementwise``), information-plant-information paths (``graph``), reduced
+        inequalities (``corollary``), sampled pairs (``sampling``).
     """
 
     qi: bool
@@ -141,11 +144,12 @@ class QIReport:
     miss_probability: Fraction | None = None
     witness: object | None = None
     conditions: tuple | None = None
+    examined: int = 0
 
     def to_dict(self) -> dict:
         """The JSON object of DESIGN.md (without the ``file`` key)."""
         out = {"qi": self.qi, "method": self.method, "arithmetic": self.arithmetic,
-               "inequalities": self.inequalities,
+               "inequalities": self.inequalities, "examined": self.examined,
                "violations": [v.to_dict() for v in self.violations],
                "violated_entries": self.violated_entries}
         if self.tolerance is not None:

@@ -40,6 +40,9 @@ import numpy as np
 
 from . import binary
 from .errors import InvalidInputError
+from .limits import MAX_PAIRS, check_count
+from .methods import Method, register_method
+from .methods import Outcome as MethodOutcome
 from .plant import Plant
 from .rational import format_rational
 from .report import Violation
@@ -231,3 +234,22 @@ def _violation(S: np.ndarray, delta: np.ndarray, through: np.ndarray, r: int, c:
     (k, a), (h, cc) = divmod(r, m), divmod(i, p)
     (t, d), (j, b) = divmod(l, m), divmod(c, p)
     return Violation(k=k, h=h, g=h - t - 1, j=j, a=a, c=cc, d=d, b=b)
+
+
+def _run(plant: Plant, structure: InformationStructure, deltas, *, limit: int | None,
+         rng=None, samples: int | None = None) -> MethodOutcome:
+    """The ``sampling`` method of :func:`qigraph.check`."""
+    samples = DEFAULT_SAMPLES if samples is None else check_count(
+        samples, key="samples", minimum=1, maximum=MAX_PAIRS, cap="qigraph.limits.MAX_PAIRS")
+    out = sample(plant, structure, rng=rng, limit=limit, samples=samples)
+    found = out.witness is not None
+    return MethodOutcome(out.samples, out.violated_entries, tuple(out.violations), {
+        "seed": out.seed, "samples": out.samples, "witness": out.witness,
+        "miss_probability": None if found else miss_probability(out.samples)})
+
+
+register_method(Method(
+    "sampling", _run, ("sampled pair L, L'", "sampled pairs L, L'"),
+    "Definition 2 on random exact L, L' in Sparse(S): a counterexample is certain, its "
+    "absence probabilistic with a stated bound", exact=False, needs_plant=True,
+    options=("rng", "samples"), arithmetics=("exact",)))

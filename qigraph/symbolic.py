@@ -46,7 +46,9 @@ from fractions import Fraction
 import numpy as np
 
 from .errors import InvalidInputError
+from .methods import Method, Outcome, register_method
 from .plant import Plant, require_signals
+from .qi import check_patterns
 from .report import QIReport
 from .structure import InformationStructure
 
@@ -234,8 +236,6 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
     >>> report.qi, [c.describe() for c in report.conditions]
     (False, ['a = 0: C A^1 B[1, 0] vanishes; the structure becomes QI'])
     """
-    from .qi import check_patterns
-
     if isinstance(plant, Plant):
         plant = SymbolicPlant(plant.A.tolist(), plant.B.tolist(), plant.C.tolist())
     if not isinstance(plant, SymbolicPlant):
@@ -263,6 +263,20 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
         conditions.append(Condition(f.as_expr(), entries, there.qi, there.violated_entries,
                                     generic.violated_entries))
     return replace(generic, method="symbolic", conditions=tuple(conditions))
+
+
+def _run(plant, structure: InformationStructure, deltas, *, limit: int | None) -> Outcome:
+    """The ``symbolic`` method of :func:`qigraph.check`."""
+    report = analyze(plant, structure, max_violations=limit)
+    return Outcome(report.examined, report.violated_entries, report.violations,
+                   {"conditions": report.conditions})
+
+
+register_method(Method(
+    "symbolic", _run, ("block inequality of Theorem 1 on the generic patterns",
+                       "block inequalities of Theorem 1 on the generic patterns"),
+    "the generic verdict for a plant with polynomial entries, and the conditions under "
+    "which it changes", needs_plant=True, arithmetics=("exact",), symbolic_plants=True))
 
 
 # -- helpers --------------------------------------------------------------------------------

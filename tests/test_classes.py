@@ -287,13 +287,13 @@ def test_pinned_corollary_1_counterexample():
     short = qg.sensing(S, horizon=2)
     assert definition.is_qi(plant, short)
     report = qg.check(plant, short, method="corollary")
-    assert report.qi and report.inequalities == 1  # g in [0, min(n, N-1) - 1] = [0, 0]
+    assert report.qi and report.examined == 1  # g in [0, min(n, N-1) - 1] = [0, 0]
     assert qg.check(plant, short).method == "corollary"
     assert all(qg.check(plant, short, method=m).qi for m in ("theorem", "product", "graph"))
     longer = qg.sensing(S, horizon=3)
     assert definition.violated_entries(plant, longer) == {(2, 0, 0, 0)}
     report = qg.check(plant, longer, method="corollary")
-    assert not report.qi and report.inequalities == 2
+    assert not report.qi and report.examined == 2
     assert report.violations == (qg.Violation(k=2, h=2, g=1, j=0, a=0, c=1, d=1, b=0),)
 
 

@@ -53,7 +53,7 @@ def assert_same_as_theorem(plant, structure) -> qg.QIReport:
     violation; and a capped list is Theorem 1's first entries."""
     theorem = qg.check(plant, structure, method="theorem", max_violations=None)
     corollary = qg.check(plant, structure, method="corollary", max_violations=None)
-    assert_report_shape(corollary, method="corollary")
+    assert_report_shape(corollary, method="corollary", horizon=structure.horizon)
     assert corollary.qi == theorem.qi
     assert corollary.violated_entries == theorem.violated_entries
     assert [v.entry for v in corollary.violations] == [v.entry for v in theorem.violations]

@@ -90,6 +90,15 @@ def test_example_1_is_qi_by_every_method_and_by_definition_2():
         report = qg.check(problem.plant, problem.structure, method=method)
         assert report.qi and report.violations == () and report.violated_entries == 0, method
     assert qg.check(problem.plant, problem.structure, method="theorem").inequalities == 5
+    # Theorem 1's count is the size of the question whichever method answers it; each
+    # method's own work is `examined`, in the unit its Method object names.
+    reports = {m: qg.check(problem.plant, problem.structure, method=m,
+                           **({"rng": 0} if m == "sampling" else {}))
+               for m in qg.METHODS if m != "corollary"}
+    assert {r.inequalities for r in reports.values()} == {5}
+    assert {m: r.examined for m, r in reports.items()} == {
+        "theorem": 5, "product": 3, "elementwise": 3, "graph": 3, "sampling": 1,
+        "symbolic": 5}
     with pytest.raises(qg.InvalidInputError, match="reduced test"):
         qg.check(problem.plant, problem.structure, method="corollary")
     assert qg.check(problem.plant, problem.structure, arithmetic="structural").qi

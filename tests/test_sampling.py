@@ -120,7 +120,7 @@ def test_seed_replays_and_rng_kinds():
                            rng=np.random.default_rng(5))
     qi = qg.load(EXAMPLE_1)
     report = qg.check(qi.plant, qi.structure, method="sampling", rng=3, samples=4)
-    assert report.qi and report.samples == report.inequalities == 4
+    assert report.qi and report.samples == report.examined == 4 and report.inequalities == 5
     assert report.miss_probability == Fraction(1, 2**124)
 
 

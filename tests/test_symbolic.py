@@ -13,7 +13,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
-from qigraph.qi import PATTERN_METHODS, check_patterns
+from qigraph.qi import check_patterns, pattern_methods
 from qigraph.symbolic import SymbolicPlant, analyze
 
 from . import definition
@@ -146,7 +146,7 @@ def test_check_patterns_is_check_on_the_plants_patterns():
         problem = qg.load(path)
         N = problem.structure.horizon
         deltas = problem.plant.markov_patterns(N)
-        for method in PATTERN_METHODS:
+        for method in pattern_methods():
             got = check_patterns(problem.structure, deltas, method=method, max_violations=None)
             want = qg.check(problem.plant, problem.structure, method=method, max_violations=None)
             assert got == want, (path, method)

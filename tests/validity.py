@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 import qigraph as qg
+from qigraph.methods import theorem_count
 
 __all__ = ["EXACT", "assert_valid", "assert_report_shape"]
 
@@ -34,12 +35,14 @@ def assert_valid(v: qg.Violation, plant: qg.Plant, structure: qg.InformationStru
     assert v.entry == (v.k, v.j, v.a, v.b) and v.l == v.h - v.g - 1
 
 
-def assert_report_shape(report: qg.QIReport, *, method: str) -> None:
-    """One violation per entry, sorted by entry, counted in ``violated_entries``."""
+def assert_report_shape(report: qg.QIReport, *, method: str, horizon: int) -> None:
+    """One violation per entry, sorted by entry, counted in ``violated_entries``;
+    Theorem 1's count of inequalities whichever the method."""
     entries = [v.entry for v in report.violations]
     assert entries == sorted(set(entries)), "violations must be one per entry, sorted"
     assert report.violated_entries == len(entries)
     assert report.qi == (not entries)
     assert report.method == method and report.arithmetic == "exact"
     assert report.tolerance is None
-    assert isinstance(report.inequalities, int) and report.inequalities >= 0
+    assert report.inequalities == theorem_count(horizon)  # the same for every method
+    assert isinstance(report.examined, int) and report.examined >= 0

@@ -36,7 +36,8 @@ LIST_VIOLATIONS = 20
 
 def add_parser(sub) -> None:
     """Register ``check`` on the ``argparse`` subparsers ``sub``."""
-    from ..qi import MAX_VIOLATIONS, METHODS
+    from ..methods import METHODS
+    from ..qi import MAX_VIOLATIONS
 
     check = sub.add_parser("check", help="decide QI for each problem file",
                            description="Decide QI for each problem file. Exit 0 if all are QI, "
@@ -127,6 +128,7 @@ def _one(path: str, task: dict) -> tuple[int, str]:
 
 
 def _text(path: str, problem, report, *, arithmetic: str) -> str:
+    from ..methods import get_method
     from ..qi import theorem_inequalities
 
     verdict = "QI" if report.qi else "NOT QI"
@@ -148,9 +150,9 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
         lines.append(f"  seed {report.seed} (--seed {report.seed} replays it)")
     tol = f", rtol {report.tolerance:g}" if report.tolerance is not None else ""
     lines.append(f"  method {report.method}, {report.arithmetic} arithmetic{tol}, "
-                 f"{plural(report.inequalities, *_UNITS[report.method])} examined")
+                 f"{plural(report.examined, *get_method(report.method).unit)} examined")
     listed = []  # sampling reports only what its sample showed
-    if _theorem_count(problem.structure.horizon) <= LIST_INEQUALITIES and \
+    if report.inequalities <= LIST_INEQUALITIES and \
             report.method != "sampling":
         listed = theorem_inequalities(problem.plant, problem.structure, arithmetic=arithmetic,
                                       rtol=report.tolerance or 0.0)
@@ -175,21 +177,3 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
                          "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
             lines.append(f"      {v.describe()}")
     return "\n".join(lines)
-
-
-def _theorem_count(N: int) -> int:
-    return sum((k - j) * (k - j + 1) // 2 for k in range(1, N) for j in range(k))
-
-
-_UNITS = {
-    "theorem": ("block inequality of Theorem 1", "block inequalities of Theorem 1"),
-    "product": ("block inequality Phi_{k,j} <= S_{k,j}", "block inequalities Phi_{k,j} <= S_{k,j}"),
-    "elementwise": ("scalar condition", "scalar conditions"),
-    "graph": ("information-plant-information path", "information-plant-information paths"),
-    "corollary": ("inequality of the class's reduced test",
-                  "inequalities of the class's reduced test"),
-    "sampling": ("sampled pair L, L'", "sampled pairs L, L'"),
-    "symbolic": ("block inequality of Theorem 1 on the generic patterns",
-                 "block inequalities of Theorem 1 on the generic patterns"),
-}
-"""What ``QIReport.inequalities`` counts, by method (singular, plural)."""

@@ -37,7 +37,7 @@ def test_every_method_agrees_with_definition_2(case):
     deltas = definition.markov_patterns(plant, structure.horizon)
     for method in EXACT:
         report = qg.check(plant, structure, method=method, max_violations=None)
-        assert_report_shape(report, method=method)
+        assert_report_shape(report, method=method, horizon=structure.horizon)
         assert {v.entry for v in report.violations} == reference, method
         for v in report.violations:
             assert_valid(v, plant, structure, deltas)
@@ -48,7 +48,8 @@ def test_every_method_agrees_with_definition_2(case):
         if method == "auto":  # the corollary when the class has one, else an exact method
             chosen = ("corollary",) if structure.kind in REDUCED_TESTS else EXACT
             assert report.method in chosen
-        assert_report_shape(report, method=report.method if method == "auto" else method)
+        assert_report_shape(report, method=report.method if method == "auto" else method,
+                            horizon=structure.horizon)
         assert {v.entry for v in report.violations} <= reference
         for v in report.violations:
             assert_valid(v, plant, structure, deltas)
