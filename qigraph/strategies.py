@@ -9,8 +9,9 @@ inputs and outputs, a short horizon and sparse zero-one matrices.
     exact rational plants with controllable sizes, entries and sparsity, optionally
     with a Markov parameter that vanishes only by cancellation;
 :func:`structures`
-    structures of each class of DESIGN.md (``blocks``, ``sensing``,
-    ``sensing-communication``, ``delays``, ``time-varying-delays``, ``events``);
+    structures of each registered class (the six of DESIGN.md, ``blocks``, ``sensing``,
+    ``sensing-communication``, ``delays``, ``time-varying-delays``, ``events``, and any
+    class registered with a strategy), drawn by the class's own strategy;
 :func:`qi_problems`
     :class:`qigraph.Problem` objects that are QI, made by closing a random structure
     under :math:`\mathbf S \leftarrow \mathbf S + \mathbf S\boldsymbol\Delta\mathbf S`
@@ -29,14 +30,14 @@ Examples
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 
 import numpy as np
 from hypothesis import strategies as st
 
 from . import binary
-from .classes import delays, events, sensing, sensing_communication, time_varying_delays
+from .classes import classes, events, get_class, sensing, sensing_communication
+from .classes.registry import class_closures, make
 from .errors import InvalidInputError
 from .io import Problem
 from .nearest import close_stacked
@@ -50,13 +51,15 @@ __all__ = [
     "binary_matrices",
     "plants",
     "structures",
+    "structure_kinds",
     "class_closure",
     "qi_problems",
 ]
 
 KINDS = ("blocks", "sensing", "sensing-communication", "delays", "time-varying-delays",
          "events")
-"""The structure classes :func:`structures` draws (DESIGN.md, structure types)."""
+"""The built-in structure classes (DESIGN.md, structure types); :func:`structures` draws
+every registered class with a strategy (:func:`structure_kinds`)."""
 
 
 SMALL_RATIONALS = tuple(Fraction(x) for x in (1, -1, 2, -2, 3, -3, "1/2", "-1/2", "1/3",
@@ -186,10 +189,16 @@ def plants(draw, *, n: int | None = None, m: int | None = None, p: int | None = 
     return Plant(A, B, C)
 
 
-@st.composite
-def _delay_matrix(draw, m: int, p: int, horizon: int) -> list[list]:
-    delay = st.one_of(st.just("inf"), st.integers(0, horizon))  # shrinks to "never known"
-    return [[draw(delay) for _ in range(p)] for _ in range(m)]
+def structure_kinds() -> tuple[str, ...]:
+    """The registered structure classes :func:`structures` can draw: those with a
+    strategy (:func:`qigraph.register_class`'s ``strategy=``), in registration order.
+
+    Examples
+    --------
+    >>> structure_kinds()
+    ('blocks', 'sensing', 'sensing-communication', 'delays', 'time-varying-delays', 'events')
+    """
+    return tuple(name for name, spec in classes().items() if spec.strategy is not None)
 
 
 @st.composite
@@ -197,7 +206,11 @@ def structures(draw, *, m: int | None = None, p: int | None = None,
                horizon: int | None = None, kind: str | None = None,
                density: float | None = None, max_signals: int = 3,
                max_horizon: int = 5) -> InformationStructure:
-    """Information structures of one class.
+    """Information structures of one registered class.
+
+    The parameters come from the class's own strategy (each built-in class has one; a
+    class registered with ``strategy=`` is drawn like them), the structure from its
+    builder, exactly as a problem file's ``[structure]`` table would make it.
 
     Parameters
     ----------
@@ -206,7 +219,7 @@ def structures(draw, *, m: int | None = None, p: int | None = None,
     horizon : int, optional
         :math:`N`, drawn from ``1..max_horizon`` when None.
     kind : str, optional
-        One of :data:`KINDS`; drawn when None.
+        One of :func:`structure_kinds`; drawn when None.
     density : float in [0, 1], optional
         Density of the binary matrices (``S``, ``Z``, blocks); drawn when None.
     max_signals, max_horizon : int
@@ -222,50 +235,36 @@ def structures(draw, *, m: int | None = None, p: int | None = None,
     m = draw(_size(m, max_signals, "m"))
     p = draw(_size(p, max_signals, "p"))
     N = draw(_size(horizon, max_horizon, "horizon"))
+    kinds = structure_kinds()
     if kind is None:
-        kind = draw(st.sampled_from(KINDS))
-    elif kind not in KINDS:
-        raise InvalidInputError("kind", expected="one of " + ", ".join(KINDS), found=repr(kind))
-    matrix = lambda rows, cols: binary_matrices(rows, cols, density=density)  # noqa: E731
-    if kind == "blocks":
-        blocks = {(k, j): draw(matrix(m, p)) for k in range(N) for j in range(k + 1)}
-        return InformationStructure.from_blocks(blocks, horizon=N, inputs=m, outputs=p)
-    if kind == "sensing":
-        return sensing(draw(matrix(m, p)), horizon=N)
-    if kind == "sensing-communication":
-        return sensing_communication(draw(matrix(m, p)), draw(matrix(m, m)), horizon=N)
-    if kind == "delays":
-        return delays(draw(_delay_matrix(m, p, N)), horizon=N)
-    if kind == "time-varying-delays":
-        return time_varying_delays([draw(_delay_matrix(m, p, N)) for _ in range(N)],
-                                   horizon=N)
-    k = st.integers(0, N - 1)
-    a, b = st.integers(0, m - 1), st.integers(0, p - 1)
-    later = k.flatmap(lambda k: st.tuples(st.just(k), a, st.integers(0, k), b))
-    return events(horizon=N, inputs=m, outputs=p,
-                  measure=draw(st.lists(st.tuples(k, a, b), max_size=2 * m * p)),
-                  receive=draw(st.lists(later, max_size=2 * m * p)),
-                  forget=draw(st.lists(later, max_size=m * p)))
+        kind = draw(st.sampled_from(kinds))
+    elif kind not in kinds:
+        raise InvalidInputError("kind", expected="one of " + ", ".join(kinds), found=repr(kind))
+    spec = get_class(kind)
+    parameters = draw(spec.strategy(inputs=m, outputs=p, horizon=N, density=density))
+    return make(spec, parameters, horizon=N, inputs=m, outputs=p)
 
 
 def class_closure(plant: Plant, structure: InformationStructure) -> InformationStructure:
     r"""A QI structure of the same class that contains ``structure``; the least one,
     except for ``sensing-communication``.
 
-    ``blocks``, ``events``, ``delays`` and ``time-varying-delays``: the fixpoint of
-    :math:`\mathbf S \leftarrow \mathbf S + \mathbf S\boldsymbol\Delta\mathbf S`
-    (:func:`qigraph.nearest.close_stacked`, whose :func:`qigraph.nearest.closure` is
-    the same set as a ``blocks`` structure), the least QI structure of any class that
-    contains ``structure``; a delay structure stays one, since the closure of "known
-    from time :math:`j + d` on" is again of that form.
-    ``sensing``: :math:`S \leftarrow S + \sum_{g \le N-2} S\Delta_g S`, the least QI
-    sensing structure above :math:`S` (QI iff :math:`S\Delta_g S \le S` for those
-    :math:`g`).  ``sensing-communication`` (same :math:`Z`):
+    A class whose QI closure stays in the class registers it (``closure=`` of
+    :func:`qigraph.register_class`: ``delays`` and ``time-varying-delays``), and that is
+    used.  ``sensing`` and ``sensing-communication`` keep :math:`S` (and :math:`Z`) of
+    their form, which the QI closure does not in general, so they have no registered
+    closure; here ``sensing``: :math:`S \leftarrow S + \sum_{g \le N-2} S\Delta_g S`,
+    the least QI sensing structure above :math:`S` (QI iff :math:`S\Delta_g S \le S` for
+    those :math:`g`).  ``sensing-communication`` (same :math:`Z`):
     :math:`S \leftarrow S + \sum_{g + r \le N-2} S\Delta_g Z^r S`, after which
     :math:`S\Delta_g Z^r S \le S \le Z^{g+r+1}S`, so Corollary 2 holds.  That is
     sufficient, not necessary: a structure that is already QI can grow (Corollary 2 only
     asks :math:`S\Delta_g Z^r S \le Z^{g+r+1}S`), so the result need not be the least
-    QI structure of the class.  The Markov patterns are exact.
+    QI structure of the class.  ``events`` structures are closed as blocks and told as
+    events again; any other class (``blocks`` and a user's class without a closure)
+    becomes the fixpoint of :math:`\mathbf S \leftarrow \mathbf S +
+    \mathbf S\boldsymbol\Delta\mathbf S` (:func:`qigraph.nearest.close_stacked`) as a
+    ``blocks`` structure.  The Markov patterns are exact.
 
     Examples
     --------
@@ -278,38 +277,34 @@ def class_closure(plant: Plant, structure: InformationStructure) -> InformationS
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     kind = structure.kind
     deltas = plant.markov_patterns(max(N - 1, 0))
+    closure = class_closures().get(kind)
+    if closure is not None:
+        return closure(structure, deltas)
     if kind in ("sensing", "sensing-communication"):
-        S = structure.parameters["S"]
-        Z = structure.parameters.get("Z", binary.identity(m))
-        powers = [binary.identity(m)]
-        for _ in range(N):
-            powers.append(binary.product(powers[-1], Z))
-        while True:
-            if kind == "sensing":
-                terms = [binary.chain(S, deltas[g], S) for g in range(N - 1)]
-            else:
-                terms = [binary.chain(S, deltas[g], powers[r], S)
-                         for g in range(N - 1) for r in range(N - 1 - g)]
-            nxt = binary.add([S, *terms])
-            if np.array_equal(nxt, S):
-                break
-            S = nxt
-        if kind == "sensing":
-            return sensing(S, horizon=N)
-        return sensing_communication(S, structure.parameters["Z"], horizon=N)
+        return _sensing_closure(structure, deltas)
     S = close_stacked(structure.stacked(), deltas, horizon=N, inputs=m, outputs=p)
-    if kind in ("blocks", "events"):
-        out = InformationStructure.from_stacked(S, horizon=N, inputs=m, outputs=p)
-        return _as_events(out) if kind == "events" else out
-    blocks = S.reshape(N + 1, m, N + 1, p)
-    if kind == "delays":
-        d = [[min((k - j for k in range(N) for j in range(k + 1) if blocks[k, a, j, b]),
-                  default=math.inf) for b in range(p)] for a in range(m)]
-        return delays([["inf" if x == math.inf else x for x in row] for row in d], horizon=N)
-    e = [[["inf" if not blocks[k, a, :k + 1, b].any()
-           else k - max(j for j in range(k + 1) if blocks[k, a, j, b])
-           for b in range(p)] for a in range(m)] for k in range(N)]
-    return time_varying_delays(e, horizon=N)
+    out = InformationStructure.from_stacked(S, horizon=N, inputs=m, outputs=p)
+    return _as_events(out) if kind == "events" else out
+
+
+def _sensing_closure(structure: InformationStructure, deltas) -> InformationStructure:
+    N, m = structure.horizon, structure.inputs
+    S = structure.parameters["S"]
+    Z = structure.parameters.get("Z")
+    powers = [binary.identity(m)]
+    for _ in range(N if Z is not None else 0):
+        powers.append(binary.product(powers[-1], Z))
+    while True:
+        if Z is None:
+            terms = [binary.chain(S, deltas[g], S) for g in range(N - 1)]
+        else:
+            terms = [binary.chain(S, deltas[g], powers[r], S)
+                     for g in range(N - 1) for r in range(N - 1 - g)]
+        nxt = binary.add([S, *terms])
+        if np.array_equal(nxt, S):
+            break
+        S = nxt
+    return sensing(S, horizon=N) if Z is None else sensing_communication(S, Z, horizon=N)
 
 
 def _as_events(structure: InformationStructure) -> InformationStructure:

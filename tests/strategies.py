@@ -1,16 +1,24 @@
 """Hypothesis strategies for the tests: small plants and structures of every class.
 
-Sizes: ``n`` in 1..4 states, ``m`` and ``p`` in 1..3, horizons ``N`` in 1..5 (short
-horizons included: ``N = 1`` has no inequality at all, ``N <= n`` is where the printed
-Corollary 1 is wrong).  Plant entries are small integers in -2..2 with a drawn sparsity,
-sometimes with rationals; :func:`cancellation_plants` makes plants whose Markov parameter
-vanishes only by cancellation.
+Shared with the package: the binary matrices and the structures of every registered
+class come from :mod:`qigraph.strategies` (each class's parameters drawn by the strategy
+registered with it), so what users put in their own regression tests is what these tests
+run on.  Kept here, where independence is the point:
 
-Random structures are rarely QI, so :func:`cases` also closes a random structure into a
-QI one of the same class (mode ``"closed"``), and weakens such a closure by one fact
-(mode ``"near"``: nearly QI, often violated at a single entry).  The closures are computed
-here with plain numpy booleans and the Markov patterns of :mod:`tests.definition`, not
-with qigraph's checker.
+* the closures of :func:`close` and :func:`weaken` (modes ``"closed"`` and ``"near"`` of
+  :func:`cases`) are computed with plain numpy booleans and the Markov patterns of
+  :mod:`tests.definition`, not with qigraph's checker or closure, so a QI case is QI by
+  an argument the package does not make;
+* the plants: ``n`` in 1..4 states favouring two, ``m`` and ``p`` in 1..3, small integer
+  entries in -2..2 with a drawn sparsity, sometimes rationals, sometimes without ``C``
+  (the identity), and :func:`cancellation_plants`, whose Markov parameter vanishes only
+  by cancellation, built differently from ``qigraph.strategies.plants(cancellations=True)``.
+
+Horizons ``N`` in 1..5 (short horizons included: ``N = 1`` has no inequality at all,
+``N <= n`` is where the printed Corollary 1 is wrong).  Random structures are rarely QI,
+so :func:`cases` also closes a random structure into a QI one of the same class (mode
+``"closed"``), and weakens such a closure by one fact (mode ``"near"``: nearly QI, often
+violated at a single entry).
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 import qigraph as qg
+from qigraph import strategies as public
 
 from . import definition
 
@@ -100,12 +109,10 @@ def _show_par(structure) -> dict:
 
 # -- matrices ------------------------------------------------------------------------------
 
-@st.composite
-def binary_matrices(draw, rows: int, cols: int) -> np.ndarray:
-    """A ``rows x cols`` bool array with a drawn density (shrinks towards zero)."""
-    zeros = draw(st.integers(1, 9))  # out of 10: the density is 1 - zeros/10
-    cells = draw(st.lists(st.integers(0, 9), min_size=rows * cols, max_size=rows * cols))
-    return np.array([x >= zeros for x in cells], dtype=bool).reshape(rows, cols)
+def binary_matrices(rows: int, cols: int) -> st.SearchStrategy[np.ndarray]:
+    """A ``rows x cols`` bool array with a drawn density (shrinks towards zero): the
+    package's :func:`qigraph.strategies.binary_matrices`."""
+    return public.binary_matrices(rows, cols)
 
 
 @st.composite
@@ -178,41 +185,12 @@ def any_plants() -> st.SearchStrategy[qg.Plant]:
 delay_entries = st.sampled_from((0, 1, 2, 3, "inf"))
 
 
-@st.composite
-def _delay_matrices(draw, m: int, p: int) -> list[list]:
-    cells = draw(st.lists(delay_entries, min_size=m * p, max_size=m * p))
-    return [cells[i * p:(i + 1) * p] for i in range(m)]
-
-
-@st.composite
-def structures(draw, *, m: int, p: int, horizon: int, kind: str | None = None
-               ) -> qg.InformationStructure:
-    """A random structure of ``kind`` (drawn from :data:`KINDS` if None)."""
-    N = horizon
-    kind = draw(st.sampled_from(KINDS)) if kind is None else kind
-    if kind == "blocks":
-        blocks = {(k, j): draw(binary_matrices(m, p)) for k in range(N) for j in range(k + 1)}
-        return qg.InformationStructure.from_blocks(blocks, horizon=N, inputs=m, outputs=p)
-    if kind == "sensing":
-        return qg.sensing(draw(binary_matrices(m, p)), horizon=N)
-    if kind == "sensing-communication":
-        return qg.sensing_communication(draw(binary_matrices(m, p)), draw(binary_matrices(m, m)),
-                                        horizon=N)
-    if kind == "delays":
-        return qg.delays(draw(_delay_matrices(m, p)), horizon=N)
-    if kind == "time-varying-delays":
-        return qg.time_varying_delays([draw(_delay_matrices(m, p)) for _ in range(N)],
-                                      horizon=N)
-    if kind == "events":
-        k = st.integers(0, N - 1)
-        a, b = st.integers(0, m - 1), st.integers(0, p - 1)
-        measure = draw(st.lists(st.tuples(k, a, b), max_size=6))
-        later = k.flatmap(lambda k: st.tuples(st.just(k), a, st.integers(0, k), b))
-        receive = draw(st.lists(later, max_size=6))
-        forget = draw(st.lists(later, max_size=4))
-        return qg.events(horizon=N, inputs=m, outputs=p, measure=measure, receive=receive,
-                         forget=forget)
-    raise ValueError(kind)
+def structures(*, m: int, p: int, horizon: int, kind: str | None = None
+               ) -> st.SearchStrategy[qg.InformationStructure]:
+    """A random structure of ``kind`` (drawn from the registered classes if None): the
+    package's :func:`qigraph.strategies.structures`, which draws each class's parameters
+    with the strategy registered with it."""
+    return public.structures(m=m, p=p, horizon=horizon, kind=kind)
 
 
 def as_events(structure: qg.InformationStructure) -> qg.InformationStructure:
