@@ -24,7 +24,7 @@ from .classes import (
 )
 from .errors import InvalidInputError, QIGraphError
 from .graph import time_expanded_graph
-from .io import Problem, dump, load, loads
+from .io import Problem, dump, dumps, load, loads
 from .methods import METHODS
 from .nearest import closure, maximal_subset, maximum_subset
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
@@ -66,6 +66,7 @@ __all__ = [
     "events",
     "load",
     "loads",
+    "dumps",
     "maximal_subset",
     "maximum_subset",
     "register_class",

@@ -17,6 +17,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from .. import __version__
@@ -51,7 +52,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
     args = parser.parse_args(argv)
     try:
-        status = args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            status = args.run(args)
         sys.stdout.flush()
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -64,6 +67,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             " ".join(getattr(args, "files", None) or ()) or args.command
         return report_internal(exc, path=path)
     return status
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning on the command line is one line, ``qigraph: warning: ...``, after what
+    was printed so far."""
+    sys.stdout.flush()
+    text = str(message).removeprefix("qigraph: ")
+    print(f"qigraph: warning: {text}", file=sys.stderr, flush=True)
 
 
 class _Parser(argparse.ArgumentParser):
