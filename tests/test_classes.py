@@ -319,3 +319,30 @@ def test_any_structure_can_be_told_as_events(size, data):
     structure = data.draw(structures(m=m, p=p, horizon=N))
     told = as_events(structure)
     assert told == structure and told.kind == "events"
+
+
+@settings(max_examples=examples(60), deadline=None)
+@given(st.integers(1, 3), st.integers(1, 3), st.integers(1, 7), st.data())
+def test_threshold_packed_is_the_prefix_structure(m, p, N, data):
+    """The packed builder of the prefix classes, which toggles only the bits that change
+    from one block row to the next, against the definition: S_{k,l}(a, b) = 1 iff
+    l <= last(k)[a, b], for last-known times that grow, jump, fall and go below -1."""
+    from qigraph.classes import _common
+
+    L = np.array(data.draw(st.lists(st.integers(-3, N - 1), min_size=N * m * p,
+                                    max_size=N * m * p))).reshape(N, m, p)
+    L = np.minimum(L, np.arange(N)[:, None, None])  # causal: l <= k
+    got = _common.threshold_packed(lambda ks: L[ks], horizon=N, inputs=m, outputs=p).unpack()
+    chunk, _common._CHUNK_BITS = _common._CHUNK_BITS, 1  # one block row at a time
+    try:
+        rowwise = _common.threshold_packed(lambda ks: L[ks], horizon=N, inputs=m,
+                                           outputs=p).unpack()
+    finally:
+        _common._CHUNK_BITS = chunk
+    want = np.zeros(((N + 1) * m, (N + 1) * p), dtype=bool)
+    for k in range(N):
+        for a in range(m):
+            for l in range(N + 1):  # noqa: E741
+                for b in range(p):
+                    want[k * m + a, l * p + b] = l <= L[k, a, b]
+    assert np.array_equal(got, want) and np.array_equal(rowwise, want)

@@ -53,14 +53,35 @@ def threshold_packed(last: Callable[[np.ndarray], np.ndarray], *, horizon: int, 
     N, m, p = horizon, inputs, outputs
     check_stacked(inputs=m, outputs=p, horizon=N)
     width = p * (N + 1)
-    words = np.zeros((m * (N + 1), -(-width // 64)), dtype=np.uint64)
-    step = max(1, _CHUNK_BITS // max(1, m * width))
-    times = np.arange(N + 1)
+    W = -(-width // 64)
+    words = np.zeros(((N + 1) * m, W), dtype=np.uint64)
+    # Row (k, a) differs from row (k - 1, a) where S_{k-1,.}(a, b) and S_{k,.}(a, b) have
+    # different prefixes: the j in (min, max] of the two last-known times, at columns
+    # j p + b.  Those bits are toggled in a zero array (a few per row when the last-known
+    # time grows by one a step, as for fixed delays), then a running XOR down each a's
+    # block rows makes the rows themselves.
+    before = np.full((m, p), -1, dtype=np.int64)  # row k = -1: nothing known
+    step = max(1, _CHUNK_BITS // 8 // max(1, m * p * 4))
+    b_of = np.arange(p, dtype=np.int64)
     for k0 in range(0, N, step):
         ks = np.arange(k0, min(N, k0 + step))
-        L = np.asarray(last(ks))
-        bits = times[None, None, :, None] <= L[:, :, None, :]  # (K, m, N+1, p)
-        words[k0 * m:(ks[-1] + 1) * m] = binary.pack(bits.reshape(len(ks) * m, width))
+        L = np.maximum(np.asarray(last(ks), dtype=np.int64), -1)  # (K, m, p)
+        prev = np.concatenate([before[None], L[:-1]])
+        lo, hi = np.minimum(prev, L), np.maximum(prev, L)
+        count = (hi - lo).ravel()
+        if count.any():
+            cells = np.flatnonzero(count)
+            n = count[cells]
+            k_, a, b = np.unravel_index(cells, L.shape)
+            starts = np.repeat(lo.ravel()[cells] + 1 - np.cumsum(n) + n, n)
+            j = starts + np.arange(int(n.sum()), dtype=np.int64)
+            col = j * p + np.repeat(b_of[b], n)
+            row = np.repeat((ks[k_] * m + a).astype(np.int64), n)
+            np.bitwise_xor.at(words, (row, col >> 6),
+                              np.left_shift(np.uint64(1), (col & 63).astype(np.uint64)))
+        before = L[-1]
+    blocks = words[:N * m].reshape(N, m, W)
+    np.bitwise_xor.accumulate(blocks, axis=0, out=blocks)
     return binary.Packed(words, width)
 
 
