@@ -284,10 +284,8 @@ def toml_loads(text: str) -> dict:
     arrays: dict[str, list] = {}
     parts, pos = [], 0
     for start, end in _numeric_arrays(text):
-        body = _TRAILING_COMMA.sub("]", _LEADING_PLUS.sub("", text[start:end]))
-        try:
-            value = json.loads(body, parse_float=FloatText)
-        except (ValueError, RecursionError):
+        value = _json_array(text[start:end])
+        if value is None:
             continue
         token = f"{nonce}{len(arrays)}"
         arrays[token] = value
@@ -310,14 +308,31 @@ _STRING_END = {'"""': re.compile(r'(?:[^\\]|\\.)*?"""(?!")', re.DOTALL),
                "'''": re.compile(r"(?:.)*?'''(?!')", re.DOTALL),
                '"': re.compile(r'(?:[^"\\\n]|\\.)*"'),
                "'": re.compile(r"[^'\n]*'")}
-_NUMERIC_RUN = re.compile(r"[\[\]0-9eE.+\-,\s]*")
+_NUMERIC_RUN = re.compile(r'(?:[\[\]0-9eE.+\-,\s]+|"[01]*")*')  # and compact binary rows
 _BRACKET = re.compile(r"[\[\]]")
 _TRAILING_COMMA = re.compile(r",\s*\]")
 _LEADING_PLUS = re.compile(r"(?<=[\[,\s])\+")
 
 
+def _json_array(body: str):
+    """The array as JSON reads it, after TOML's trailing commas and leading plus signs
+    are taken out (only when JSON refuses it as it is: those scans cost as much as the
+    parse); None when it is not JSON even then (tomllib then reads it, or says why not).
+    """
+    for attempt in (body, None):
+        if attempt is None:
+            attempt = _TRAILING_COMMA.sub("]", _LEADING_PLUS.sub("", body))
+        try:
+            return json.loads(attempt, parse_float=FloatText)
+        except (ValueError, RecursionError):
+            continue
+    return None
+
+
 def _numeric_arrays(text: str):
-    """Spans ``(start, end)`` of the top-level array values made only of numbers."""
+    """Spans ``(start, end)`` of the top-level array values made only of numbers and of
+    strings of 0s and 1s (the compact rows of binary matrices), which JSON reads as TOML
+    does."""
     pos = 0
     while True:
         m = _SCAN.search(text, pos)

@@ -166,3 +166,35 @@ def test_loads_errors_name_source_key_expected_and_found():
                         "found -1")
     with pytest.raises(qg.InvalidInputError, match="format: expected toml or json"):
         qg.loads(TOML, format="yaml")
+
+
+def test_the_fast_reader_of_large_toml_reads_what_tomllib_reads():
+    """Large numeric arrays and compact binary rows go through JSON; the tree must be
+    tomllib's, with trailing commas, plus signs, exponents, strings and comments that
+    look like arrays, and arrays JSON cannot read (underscores, inf) left to tomllib."""
+    import tomllib
+
+    from qigraph.io import _FAST_TOML_BYTES, _numeric_arrays, toml_loads
+    from qigraph.rational import FloatText
+
+    n = _FAST_TOML_BYTES // 16 + 1
+    ints = "[" + ", ".join(f"{'+' if i % 7 == 0 and i >= n // 2 else ''}{i - n // 2}" for i in range(n)) + ",]"
+    floats = "[" + ", ".join(f"{i}.5e-3" for i in range(n)) + "]"
+    rows = "[\n" + ",\n".join(f'  "{format(i, "b").zfill(40)}"' for i in range(n // 8)) + ",\n]"
+    text = "\n".join([
+        '# a comment with [1, 2, 3] in it',
+        'title = "not an [array], and = [1]"',
+        f"[plant]\nA = {ints}\nB = {floats}",
+        f"[structure]\nstacked = {rows}",
+        "under = [" + ", ".join(["1_000"] * n) + "]",
+        "mixed = [" + ", ".join(["1", "inf"] * (n // 2)) + "]",
+        "nested = [[1, 2], [3, 4]]",
+    ])
+    assert len(text) > _FAST_TOML_BYTES
+    assert len(list(_numeric_arrays(text))) == 3  # A, B and the rows take the fast path
+    assert toml_loads(text) == tomllib.loads(text, parse_float=FloatText)
+    broken = text.replace("B = [0.5e-3", "B = [0.5e-3, , ")
+    with pytest.raises(tomllib.TOMLDecodeError):
+        tomllib.loads(broken)
+    with pytest.raises(tomllib.TOMLDecodeError):
+        toml_loads(broken)
