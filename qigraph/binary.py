@@ -265,8 +265,14 @@ class Packed:
         return Packed(words, columns)
 
     def excess(self, other: Packed) -> Packed:
-        """``self & ~other``: the entries where ``self`` exceeds ``other`` (see :func:`excess`)."""
-        return Packed(self.words & ~other.words, self.columns)
+        """``self & ~other``: the entries where ``self`` exceeds ``other`` (see :func:`excess`),
+        made a few thousand rows at a time (no temporary of the whole size)."""
+        out = np.empty_like(self.words)
+        step = max(1, (1 << 21) // max(1, self.words.shape[1]))
+        for i in range(0, self.rows, step):
+            np.invert(other.words[i:i + step], out=out[i:i + step])
+            out[i:i + step] &= self.words[i:i + step]
+        return Packed(out, self.columns)
 
     def count(self) -> int:
         """The number of ones."""
@@ -318,12 +324,15 @@ DEFAULT_TILE = Tile(rows=8192, words=48)
 2 MiB of L2 per core (the tables take 768 KiB)."""
 
 
-def or_product(A: Packed, B: Packed, *, tile: Tile = DEFAULT_TILE) -> Packed:
+def or_product(A: Packed, B: Packed, *, tile: Tile = DEFAULT_TILE,
+               out: np.ndarray | None = None) -> Packed:
     """The boolean product of two packed matrices, packed.
 
     Uses the C kernel when it was built, sharing the rows of ``A`` out among threads (the
     kernel releases the GIL), each computing its rows in tiles (:class:`Tile`); else
-    :func:`counting_product`.
+    :func:`counting_product`.  ``out``, a C-contiguous uint64 array of ``A.rows`` rows of
+    ``B``'s words (such as a row range of a larger array), receives the words instead of
+    a new array.
 
     Examples
     --------
@@ -336,10 +345,14 @@ def or_product(A: Packed, B: Packed, *, tile: Tile = DEFAULT_TILE) -> Packed:
     if not isinstance(tile, Tile):
         raise InvalidInputError("tile", expected="a qigraph.binary.Tile",
                                 found=type(tile).__name__)
-    if _bitkernel is None:
-        return Packed.of(counting_product(A.unpack(), B.unpack()))
     rows, wb = A.rows, B.words.shape[1]
-    out = np.empty((rows, wb), dtype=np.uint64)
+    if out is None:
+        out = np.empty((rows, wb), dtype=np.uint64)
+    elif out.shape != (rows, wb) or out.dtype != np.uint64 or not out.flags.c_contiguous:
+        raise ValueError(f"or_product: out must be C-contiguous uint64 of shape {(rows, wb)}")
+    if _bitkernel is None:
+        out[...] = pack(counting_product(A.unpack(), B.unpack()))
+        return Packed(out, B.columns)
     threads = max(1, min(_THREADS, rows // 256))
     bounds = np.linspace(0, rows, threads + 1).astype(int).tolist()
     tile_rows = max(1, rows) if tile.rows is None else int(tile.rows)

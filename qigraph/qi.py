@@ -376,12 +376,14 @@ def _product_table(structure: InformationStructure, deltas, *, limit: int | None
     # h = 1..N-1 over inner blocks l = 0..N-2, with a zero block row h = 0 in front;
     # Phi = bold S phi, block rows k = 1..N-1 over inner blocks h = 0..N-1; then
     # Phi <= S on those rows.  Every operand is a prefix of the packed S's columns.
+    # phi has a zero block row in front and one behind, so that the operands are row
+    # ranges of S with all its columns (views, no copies): block column N of S is zero.
     Delta = _packed_delta(deltas, N=N, m=m, p=p)
-    inner = S.row_range(0, (N - 1) * m).prefix(N * p)
-    phi = binary.or_product(Delta, inner)
-    phi = binary.Packed(np.concatenate([np.zeros((p, phi.words.shape[1]), np.uint64),
-                                        phi.words]), phi.columns)
-    left = S.row_range(m, N * m).prefix(N * p)
+    inner = S.row_range(0, (N - 1) * m)
+    words = np.zeros(((N + 1) * p, S.words.shape[1]), np.uint64)
+    binary.or_product(Delta, inner, out=words[p:N * p])
+    phi = binary.Packed(words, S.columns)
+    left = S.row_range(m, N * m)
     excess = binary.or_product(left, phi).excess(left)
     per_k = np.bitwise_count(excess.words).reshape(N - 1, -1).sum(axis=1)
     violated = int(per_k.sum())
@@ -436,7 +438,7 @@ def _ones(excess: binary.Packed, *, N: int, m: int, p: int, start: int, stop: in
           ) -> tuple[np.ndarray, ...]:
     """The ones of block rows ``start + 1 .. stop`` of ``excess`` (block rows k = 1..N-1,
     block columns j = 0..N-1) in the order (k, j, a, b), as four index arrays."""
-    bits = excess.row_range(start * m, stop * m).unpack().reshape(stop - start, m, N, p)
+    bits = binary.unpack(excess.words[start * m:stop * m], N * p).reshape(stop - start, m, N, p)
     at = np.flatnonzero(np.ascontiguousarray(bits.transpose(0, 2, 1, 3)))
     dk, j, a, b = np.unravel_index(at, (stop - start, N, m, p))
     return dk + (start + 1), j, a, b
