@@ -186,13 +186,15 @@ def format_of(path: str | Path, *, key: str = "--out") -> str:
 
 # -- parsing -----------------------------------------------------------------------------
 
-def _unique_keys(pairs: list) -> dict:
+def _unique_keys(pairs: list, repeated: list) -> dict:
     """A JSON object, refusing a repeated key (which would hide one of its values): the
-    key is marked, and :func:`_parse` names it with its full path."""
+    key is marked and noted in ``repeated``, and :func:`_parse` names it with its full
+    path."""
     out = {}
     for key, value in pairs:
         if key in out:
             out[key] = _Repeated(key)
+            repeated.append(key)
             continue
         out[key] = value
     return out
@@ -232,9 +234,10 @@ def _parse(text: str, *, format: str) -> dict:
                                        if isinstance(text, bytes | bytearray) else "")
         raise InvalidInputError("text", expected="a str", found=found)
     if format == "json":
+        repeated: list[str] = []  # the tree is searched for the path only after one
         try:
             tree = json.loads(text, parse_float=FloatText, parse_constant=FloatText,
-                              object_pairs_hook=_unique_keys)
+                              object_pairs_hook=lambda pairs: _unique_keys(pairs, repeated))
         except json.JSONDecodeError as exc:
             raise InvalidInputError("file", expected="valid JSON",
                                     found=f"{exc.msg} at line {exc.lineno} column {exc.colno}"
@@ -242,7 +245,7 @@ def _parse(text: str, *, format: str) -> dict:
         except (ValueError, RecursionError) as exc:  # a 5000-digit integer; deep nesting
             raise InvalidInputError("file", expected="valid JSON of readable size",
                                     found=_beyond(exc)) from None
-        if "\"" in text and _repeated_path(tree) is not None:
+        if repeated:
             raise InvalidInputError(_repeated_path(tree), expected="each key once in its "
                                     "object", found="the key again")
     elif format == "toml":
