@@ -22,7 +22,7 @@ from .errors import InvalidInputError, require_keys, require_table
 from .limits import check_horizon, check_stacked, read_text
 from .output import write_output
 from .plant import Plant, as_plant, require_compatible
-from .rational import FloatText, show
+from .rational import FloatText, ParsedFloats, show
 from .structure import InformationStructure
 
 __all__ = ["Problem", "load", "loads", "dump", "dumps", "format_of", "toml_loads"]
@@ -286,8 +286,11 @@ def toml_loads(text: str) -> dict:
     nonce = f"\ue000qigraph-{secrets.token_hex(8)}-"
     arrays: dict[str, list] = {}
     parts, pos = [], 0
-    for start, end in _numeric_arrays(text):
-        value = _json_array(text[start:end])
+    for start, end, path in _numeric_arrays(text):
+        real = path in _REAL_MATRICES
+        value = _json_array(text[start:end], floats=str if real else FloatText)
+        if real and value is not None:
+            value = ParsedFloats(value)
         if value is None:
             continue
         token = f"{nonce}{len(arrays)}"
@@ -304,8 +307,10 @@ _FAST_TOML_BYTES = 1 << 16
 """TOML texts at least this long look for large numeric arrays to read fast."""
 
 _KEY = r"""(?:[A-Za-z0-9_-]+|"(?:[^"\\\n]|\\.)*"|'[^'\n]*')"""
+_DOTTED = rf"{_KEY}(?:[ \t]*\.[ \t]*{_KEY})*"
 _SCAN = re.compile(
-    rf"(?P<kv>^[ \t]*{_KEY}(?:[ \t]*\.[ \t]*{_KEY})*[ \t]*=[ \t]*(?=\[))|"
+    rf"(?P<table>^[ \t]*\[(?P<aot>\[)?[ \t]*(?P<name>{_DOTTED})[ \t]*\]\]?[ \t]*(?=[#\n]|$))|"
+    rf"(?P<kv>^[ \t]*(?P<key>{_DOTTED})[ \t]*=[ \t]*(?=\[))|"
     r'''(?P<quote>"""|\'\'\'|"|')|(?P<comment>\#)''', re.MULTILINE)
 _STRING_END = {'"""': re.compile(r'(?:[^\\]|\\.)*?"""(?!")', re.DOTALL),
                "'''": re.compile(r"(?:.)*?'''(?!')", re.DOTALL),
@@ -317,7 +322,7 @@ _TRAILING_COMMA = re.compile(r",\s*\]")
 _LEADING_PLUS = re.compile(r"(?<=[\[,\s])\+")
 
 
-def _json_array(body: str):
+def _json_array(body: str, *, floats=FloatText):
     """The array as JSON reads it, after TOML's trailing commas and leading plus signs
     are taken out (only when JSON refuses it as it is: those scans cost as much as the
     parse); None when it is not JSON even then (tomllib then reads it, or says why not).
@@ -326,22 +331,31 @@ def _json_array(body: str):
         if attempt is None:
             attempt = _TRAILING_COMMA.sub("]", _LEADING_PLUS.sub("", body))
         try:
-            return json.loads(attempt, parse_float=FloatText)
+            return json.loads(attempt, parse_float=floats)
         except (ValueError, RecursionError):
             continue
     return None
 
 
+_REAL_MATRICES = frozenset(f"plant.{name}" for name in "ABCDH")
+"""The keys whose float literals the fast reader keeps as plain ``str`` in a
+:class:`~qigraph.rational.ParsedFloats`: matrices of exact numbers, where a string is read
+as the float literal of the same text."""
+
+
 def _numeric_arrays(text: str):
-    """Spans ``(start, end)`` of the top-level array values made only of numbers and of
-    strings of 0s and 1s (the compact rows of binary matrices), which JSON reads as TOML
-    does."""
-    pos = 0
+    """Spans ``(start, end, path)`` of the top-level array values made only of numbers and
+    of strings of 0s and 1s (the compact rows of binary matrices), which JSON reads as
+    TOML does; ``path`` is the dotted key (``plant.A``), None inside an array of tables."""
+    pos, table = 0, ""
     while True:
         m = _SCAN.search(text, pos)
         if m is None:
             return
-        if m["quote"]:
+        if m["table"]:
+            table = None if m["aot"] else _dotted(m["name"])
+            pos = m.end()
+        elif m["quote"]:
             end = _STRING_END[m["quote"]].match(text, m.end())
             if end is None:
                 return  # an unterminated string: tomllib says so
@@ -363,8 +377,17 @@ def _numeric_arrays(text: str):
             if end is None or end - start < _FAST_TOML_BYTES // 4:
                 pos = start + 1
                 continue
-            yield start, end
+            key = _dotted(m["key"])
+            yield start, end, (None if table is None else f"{table}.{key}" if table else key)
             pos = end
+
+
+def _dotted(text: str) -> str:
+    """A TOML dotted key as one string with its parts unquoted (``"plant" . A`` is
+    ``plant.A``; a part with a dot or escapes is left quoted, which matches nothing)."""
+    parts = re.findall(r"""[A-Za-z0-9_-]+|"(?:[^"\\\n]|\\.)*"|'[^'\n]*'""", text)
+    return ".".join(p[1:-1] if p[0] in "\"'" and "." not in p and "\\" not in p else p
+                    for p in parts)
 
 
 def _substitute(tree, arrays: dict):

@@ -371,7 +371,7 @@ class RationalMatrix:
         else:
             flat, rows, cols = _flatten(value, key)
             out = _from_flat(flat, rows, cols, key=key, floats=_check_floats(floats),
-                             notes=notes)
+                             notes=notes, parsed=isinstance(value, ParsedFloats))
         r, c = out.shape
         if shape is not None:
             if shape[0] is not None and r != shape[0]:
@@ -488,15 +488,26 @@ def _flatten(value, key: str) -> tuple[list, int, int]:
     return flat, len(value), cols
 
 
+class ParsedFloats(list):
+    """A matrix (a list of rows) read by a JSON or TOML parser whose ``str`` entries are
+    the texts of float literals, already checked by the parser: :mod:`qigraph.io`'s
+    reader of large files makes them for the plant's matrices, to spare one
+    :class:`FloatText` object per entry (about 1.6 µs each).  A string of such a file's
+    matrix is read exactly like a float literal of the same text, so nothing else
+    changes."""
+
+    __slots__ = ()
+
+
 def _from_flat(flat: list, rows: int, cols: int, *, key: str, floats: str = "exact",
-               notes: list | None = None) -> RationalMatrix:
+               notes: list | None = None, parsed: bool = False) -> RationalMatrix:
     kinds = set(map(type, flat))
     if kinds <= {int}:
         if flat and not (-_LIMIT < min(flat) and max(flat) < _LIMIT):
             i = next(i for i, x in enumerate(flat) if not -_LIMIT < x < _LIMIT)
             as_fraction(flat[i], key=_entry(key, i, cols))  # raises, naming the entry
         return RationalMatrix(np.array(flat, dtype=object).reshape(rows, cols))
-    if kinds <= {int, FloatText}:
+    if kinds <= {int, FloatText} or (parsed and kinds <= {int, str}):
         fast = _decimals(flat)
         if fast is not None:
             numerators, denominator = fast

@@ -198,3 +198,33 @@ def test_the_fast_reader_of_large_toml_reads_what_tomllib_reads():
         tomllib.loads(broken)
     with pytest.raises(tomllib.TOMLDecodeError):
         toml_loads(broken)
+
+
+def test_large_plant_decimals_are_exact_and_integer_fields_still_refuse_floats(tmp_path):
+    """The fast reader keeps a large plant matrix's float literals as plain text for the
+    vectorised exact parse; the values are those of the small-file path, and a float
+    literal where an integer belongs is refused as before, in a large array too."""
+    from qigraph.io import _FAST_TOML_BYTES, _numeric_arrays
+
+    n = 96
+    rng = np.random.default_rng(3)
+    values = [[f"{x:.6f}" for x in row] for row in rng.uniform(-1, 1, (n, n))]
+    values[0][0], values[0][1], values[1][0] = "1e-3", "-2.5E+2", "7"
+
+    def matrix(rows):
+        return "[" + ",\n".join("[" + ", ".join(row) + "]" for row in rows) + "]"
+
+    ones = [["1"] * n for _ in range(n)]
+    eye = [["1" if i == j else "0" for j in range(n)] for i in range(n)]
+    text = (f"[plant]\nA = {matrix(values)}\nB = {matrix(eye)}\n"
+            f"[structure]\ntype = \"sensing\"\nhorizon = 2\nS = {matrix(ones)}\n")
+    paths = [path for _, _, path in _numeric_arrays(text)]
+    assert paths == ["plant.A", "plant.B", "structure.S"]
+    plant = qg.loads(text).plant
+    assert plant.A[0][0] == Fraction(1, 1000) and plant.A[0][1] == -250 and plant.A[1][0] == 7
+    assert all(plant.A[i][j] == Fraction(values[i][j]) for i in range(n) for j in range(n))
+    ones[0][0] = "1.0"
+    bad = text.replace(f"S = {matrix([['1'] * n for _ in range(n)])}", f"S = {matrix(ones)}")
+    assert len(bad) > _FAST_TOML_BYTES and bad != text
+    with pytest.raises(qg.InvalidInputError, match=r"structure\.S\[0\]\[0\].*found 1\.0"):
+        qg.loads(bad)
