@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from qigraph import binary
-from qigraph.explain import Chain
+from qigraph.explanation import Chain
 from qigraph.nearest import _as_blocks, _patterns
 from qigraph.plant import Plant
 from qigraph.report import Violation
@@ -182,7 +182,7 @@ def close_stacked(S: np.ndarray, deltas, *, horizon: int, inputs: int, outputs: 
 
 
 def explain(plant, structure, *, arithmetic="exact", rtol=None):
-    """The old ``qigraph.explain.explain``: the product method's per-entry listing, one
+    """The old ``qigraph.explain``: the product method's per-entry listing, one
     Chain per violation, the closure's additions by a Python loop; returns
     (chains, added)."""
     from qigraph.plant import NUMERIC_RTOL

@@ -33,7 +33,7 @@ import baseline
 from common import measure, random_case, summary
 
 import qigraph as qg
-from qigraph.explain import explain
+from qigraph.explanation import explain
 from qigraph.nearest import closure
 from qigraph.qi import METHODS, decide
 

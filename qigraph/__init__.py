@@ -23,6 +23,7 @@ from .classes import (
     time_varying_delays,
 )
 from .errors import InvalidInputError, QIGraphError
+from .explanation import explain
 from .graph import time_expanded_graph
 from .io import Problem, dump, load, loads
 from .nearest import closure, maximal_subset, maximum_subset
@@ -61,6 +62,7 @@ __all__ = [
     "delays",
     "dump",
     "events",
+    "explain",
     "load",
     "loads",
     "maximal_subset",

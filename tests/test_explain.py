@@ -1,4 +1,4 @@
-"""``qigraph explain`` and :func:`qigraph.explain.explain`: every violated entry gets its
+"""``qigraph explain`` and :func:`qigraph.explain`: every violated entry gets its
 chain, the chain is a real path of the time-expanded graph without the direct edge, the
 grouping counts are right, and the closure's additions are listed."""
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 
 import qigraph as qg
 from qigraph.cli import main
-from qigraph.explain import Chain, explain
+from qigraph.explanation import Chain, explain
 from qigraph.graph import from_patterns
 
 from . import definition

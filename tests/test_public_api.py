@@ -13,7 +13,7 @@ MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rationa
            "synthesis.stacked", "synthesis.disturbance", "synthesis.problem", "synthesis.maps",
            "synthesis.simulate", "synthesis.formulation", "synthesis.invariance",
            "synthesis.export", "synthesis.text", "plot", "cli.solve",
-           "certificates", "verifier", "nearest", "explain", "cli.certify", "cli.verify",
+           "certificates", "verifier", "nearest", "explanation", "cli.certify", "cli.verify",
            "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic"]
 
 

@@ -10,7 +10,7 @@ import os
 import pytest
 
 import qigraph as qg
-import qigraph.explain
+import qigraph.explanation
 import qigraph.output
 import qigraph.qi
 from qigraph.cli import EXIT_INTERNAL
@@ -56,7 +56,7 @@ def test_an_internal_error_wins_over_bad_input_and_not_qi(capsys, monkeypatch, t
 
 
 @pytest.mark.parametrize("argv, target", [
-    (["explain", FORGETTING], (qigraph.explain, "explain")),
+    (["explain", FORGETTING], (qigraph.explanation, "explain")),
     (["certify", FORGETTING, "--out", "{dir}/c.json"], (qigraph.qi, "check")),
     (["closure", FORGETTING, "--out", "{dir}/c.toml"], (qg.nearest, "closure")),
 ])

@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
 
 
 def _explain(args: argparse.Namespace) -> int:
-    from ..explain import explain
+    from ..explanation import explain
     from ..io import load
 
     try:

@@ -1,4 +1,4 @@
-r"""Why a structure is not QI, in words and as paths: :func:`explain`.
+r"""Why a structure is not QI, in words and as paths: :func:`explain` (``qg.explain``).
 
 Each violated entry :math:`S_{k,j}(a, b) = 0` of Theorem 1 comes with a signaling chain
 (the paper's reading, :meth:`qigraph.Violation.describe`): input :math:`a` at time
