@@ -10,8 +10,6 @@ import json
 import sys
 
 from ..errors import InvalidInputError
-from ..rational import show
-from ..report import plural
 from . import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -27,11 +25,6 @@ from . import (
 
 __all__ = ["add_parser"]
 
-LIST_INEQUALITIES = 12
-"""The text report lists Theorem 1's inequalities one by one when there are this few."""
-
-LIST_VIOLATIONS = 20
-"""The text report spells out at most this many violations (JSON lists them all)."""
 
 
 def add_parser(sub) -> None:
@@ -48,7 +41,7 @@ def add_parser(sub) -> None:
                             "method gives the same verdict (sampling: with a stated error "
                             "probability)")
     add_arithmetic(check)
-    add_format(check, "json")
+    add_format(check, "json", "latex")
     check.add_argument("--max-violations", type=positive, default=MAX_VIOLATIONS, metavar="N",
                        help=f"violations to list per file, all counted (default {MAX_VIOLATIONS})")
     check.add_argument("--seed", type=_seed, default=None, metavar="N",
@@ -117,79 +110,15 @@ def _one(path: str, task: dict) -> tuple[int, str]:
     try:
         problem = load(path)
         report = check(problem.plant, problem.structure, **options)
-        text = (json.dumps({"file": path, **report.to_dict()}) if task["format"] == "json"
-                else _text(path, problem, report, arithmetic=task["arithmetic"]))
+        if task["format"] == "json":
+            text = json.dumps({"file": path, **report.to_dict()})
+        elif task["format"] == "latex":
+            text = report.to_latex(problem.plant, problem.structure, source=path)
+        else:
+            text = report.text(source=path, plant=problem.plant, structure=problem.structure)
     except InvalidInputError as exc:
         return EXIT_BAD_INPUT, error_line(exc, path=path)
     except Exception as exc:  # noqa: BLE001 - its own status; the next file is checked
         return EXIT_INTERNAL, internal_line(exc, path=path)
     return (EXIT_OK if report.qi else EXIT_NO), text
 
-
-def _text(path: str, problem, report, *, arithmetic: str) -> str:
-    from ..qi import theorem_inequalities
-
-    verdict = "QI" if report.qi else "NOT QI"
-    if report.arithmetic == "structural":
-        meaning = ("for every plant with this graph, convex design is possible" if report.qi
-                   else "for generic plants with this graph; exact arithmetic may still find QI")
-    else:
-        meaning = ("convex design is possible (Problem 2 is convex)" if report.qi
-                   else "Problem 2 is not convex")
-    if report.method == "sampling":
-        meaning = (f"no counterexample in {plural(report.samples, 'sample', 'samples')}; "
-                   f"were it not QI, that would have probability <= "
-                   f"{show(report.miss_probability)} (Schwartz-Zippel)" if report.qi
-                   else "a sampled L, L' in Sparse(S) has L CB L' outside it: "
-                        "Problem 2 is not convex")
-        verdict = "QI (probably)" if report.qi else verdict
-    lines = [f"{path}: {verdict} with respect to CB: {meaning}"]
-    if report.seed is not None:
-        lines.append(f"  seed {report.seed} (--seed {report.seed} replays it)")
-    tol = f", rtol {report.tolerance:g}" if report.tolerance is not None else ""
-    lines.append(f"  method {report.method}, {report.arithmetic} arithmetic{tol}, "
-                 f"{plural(report.inequalities, *_UNITS[report.method])} examined")
-    listed = []  # sampling reports only what its sample showed
-    if _theorem_count(problem.structure.horizon) <= LIST_INEQUALITIES and \
-            report.method != "sampling":
-        listed = theorem_inequalities(problem.plant, problem.structure, arithmetic=arithmetic,
-                                      rtol=report.tolerance or 0.0)
-    if listed:
-        lines.append(f"  Theorem 1's {plural(len(listed), 'inequality', 'inequalities')}:")
-        lines += [f"    {q}   {'holds' if q.holds else 'VIOLATED'}" for q in listed]
-    if report.witness is not None:
-        w = report.witness
-        lines.append(f"  witness: L with {plural(len(w.L), 'entry', 'entries')}, L' with "
-                     f"{plural(len(w.Lprime), 'entry', 'entries')}; (L CB L')[{w.entry[0]}, "
-                     f"{w.entry[1]}] = {show(w.value)} where S is 0 (--format json lists them)")
-    for condition in report.conditions or ():
-        lines.append(f"  if {condition.describe()}")
-    if not report.qi:
-        shown = report.violations[:LIST_VIOLATIONS]
-        lines.append(f"  {plural(report.violated_entries, 'violated entry', 'violated entries')}"
-                     " of S"
-                     + (f"; the first {len(shown)}:" if len(shown) < report.violated_entries
-                        else ":"))
-        for v in shown:
-            lines.append(f"    {v.inequality} fails at S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
-                         "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
-            lines.append(f"      {v.describe()}")
-    return "\n".join(lines)
-
-
-def _theorem_count(N: int) -> int:
-    return sum((k - j) * (k - j + 1) // 2 for k in range(1, N) for j in range(k))
-
-
-_UNITS = {
-    "theorem": ("block inequality of Theorem 1", "block inequalities of Theorem 1"),
-    "product": ("block inequality Phi_{k,j} <= S_{k,j}", "block inequalities Phi_{k,j} <= S_{k,j}"),
-    "elementwise": ("scalar condition", "scalar conditions"),
-    "graph": ("information-plant-information path", "information-plant-information paths"),
-    "corollary": ("inequality of the class's reduced test",
-                  "inequalities of the class's reduced test"),
-    "sampling": ("sampled pair L, L'", "sampled pairs L, L'"),
-    "symbolic": ("block inequality of Theorem 1 on the generic patterns",
-                 "block inequalities of Theorem 1 on the generic patterns"),
-}
-"""What ``QIReport.inequalities`` counts, by method (singular, plural)."""
