@@ -370,7 +370,10 @@ def _latex(report, plant, structure, *, source, max_listed: int) -> str:
 
         raise InvalidInputError("max_listed", expected="an integer >= 1",
                                 found=repr(max_listed))
-    if not getattr(plant, "symbolic", False):
+    from .symbolic import SymbolicPlant
+
+    symbolic = isinstance(plant, SymbolicPlant)
+    if not symbolic:
         plant = as_plant(plant)
         require_compatible(plant, structure)
     N, m, p = structure.horizon, structure.inputs, structure.outputs
@@ -388,10 +391,9 @@ def _latex(report, plant, structure, *, source, max_listed: int) -> str:
            f"arithmetic; $N = {N}$, $m = {m}$, $p = {p}$).",
            ""]
     listed = []
-    if total <= max_listed and report.method != "sampling" and not getattr(plant, "symbolic",
-                                                                           False):
-        from .qi import theorem_inequalities
+    if total <= max_listed and report.method != "sampling" and not symbolic:
         from .plant import ARITHMETICS
+        from .qi import theorem_inequalities
 
         arithmetic = report.arithmetic if report.arithmetic in ARITHMETICS else "exact"
         listed = [(q.k, q.h, q.g, q.j, q.holds) for q in theorem_inequalities(
