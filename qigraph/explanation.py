@@ -95,7 +95,7 @@ ENTRY = np.dtype([(name, np.int32) for name in "kjab"])
 """One entry :math:`S_{k,j}(a, b)` per record."""
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Explanation:
     r"""The result of :func:`explain`.
 
@@ -167,6 +167,15 @@ class Explanation:
             "closure_adds": [{"k": k, "j": j, "a": a, "b": b}
                              for k, j, a, b in self.additions.tolist()],
         }
+
+    def __repr__(self) -> str:
+        return (f"Explanation(qi={self.qi}, method={self.method!r}, arithmetic="
+                f"{self.arithmetic!r}, violated_entries={len(self.witnesses)}, "
+                f"added={len(self.additions)})")
+
+    def __str__(self) -> str:
+        """:meth:`text`, as ``qigraph explain`` prints it after the file name."""
+        return self.text()
 
     def text(self, *, per_block: int = 3, added: int = 20) -> str:
         """The explanation in words: at most ``per_block`` chains spelled out per block and

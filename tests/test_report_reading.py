@@ -115,3 +115,11 @@ def test_latex_compiles(tmp_path, big):
     done = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "t.tex"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-2000:]
+
+
+def test_explanation_repr_is_short_and_str_is_its_text(big):
+    plant, st, _ = big
+    why = qg.explain(plant, st)
+    assert repr(why) == (f"Explanation(qi=False, method='product', arithmetic='exact', "
+                         f"violated_entries=1313, added={len(why.additions)})")
+    assert str(why) == why.text()
