@@ -452,4 +452,4 @@ def _latex(report, plant, structure, *, source, max_listed: int) -> str:
         for i, line in enumerate(lines):  # one display each, so that pages can break
             out += ["\\begin{gather*}", line + ("." if i == len(lines) - 1 else ","),
                     "\\end{gather*}"]
-    return "\n".join(out) + "\n"
+    return "\n".join(out)

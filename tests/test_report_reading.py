@@ -111,7 +111,7 @@ def test_latex_compiles(tmp_path, big):
     parts.append(report.to_latex(plant, st))
     (tmp_path / "t.tex").write_text("\\documentclass{article}\n\\usepackage{amsmath}\n"
                                     "\\begin{document}\n" + "\n".join(parts)
-                                    + "\\end{document}\n")
+                                    + "\n\\end{document}\n")
     done = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "t.tex"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-2000:]
