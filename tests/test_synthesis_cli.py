@@ -639,9 +639,9 @@ def test_readable_python_results():
     import dataclasses
 
     noisy = result.L.copy()
-    noisy[3, 4] = 1e-17  # in block L_(1,1), which is printed
+    noisy[3, 4] = 1e-17  # in block L_{1,1}, which is printed
     text = dataclasses.replace(result, L=noisy).summary()
-    line = next(x for x in text.splitlines() if x.startswith("    L_(1,1) = "))
-    assert line == result.summary().splitlines()[[y.startswith("    L_(1,1)") for y in
+    line = next(x for x in text.splitlines() if x.startswith("    L_{1,1} = "))
+    assert line == result.summary().splitlines()[[y.startswith("    L_{1,1}") for y in
                                                   result.summary().splitlines()].index(True)]
     assert "e-17" not in text and noisy[3, 4] == 1e-17

@@ -127,12 +127,12 @@ def summary(result, *, source: str | None = None) -> str:
     blocks = [(k, j) for k in range(N) for j in range(k + 1)
               if (np.abs(result.L[k * m:(k + 1) * m, j * p:(j + 1) * p]) > scale).any()]
     count = plural(len(blocks), "nonzero block", "nonzero blocks")
-    lines.append(f"  u_k = sum_j L_(k,j) y_j + g_k: {count}"
+    lines.append(f"  u_k = sum_j L_{{k,j}} y_j + g_k: {count}"
                  + (f", the first {SHOW_BLOCKS}" if len(blocks) > SHOW_BLOCKS else "")
                  + f" (entries below {DISPLAY_TOL:g} relative shown as 0)")
     for k, j in blocks[:SHOW_BLOCKS]:
         block = result.L[k * m:(k + 1) * m, j * p:(j + 1) * p]
-        lines.append(f"    L_({k},{j}) = {matrix_text(block, tolerance=scale)}")
+        lines.append(f"    L_{{{k},{j}}} = {matrix_text(block, tolerance=scale)}")
     gscale = DISPLAY_TOL * max(1.0, float(np.abs(result.g).max()))
     for k in range(min(N, SHOW_BLOCKS)):
         lines.append(f"    g_{k} = {matrix_text(result.g[k * m:(k + 1) * m][None, :], tolerance=gscale)}")
