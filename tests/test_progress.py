@@ -1,5 +1,7 @@
 """``qigraph.progress``: a bar on standard error only when asked for, labelled by the step
-under way; ``python -m proofs`` shows one on a terminal and none when piped or quiet."""
+under way; ``python -m proofs`` shows one on a terminal and none when piped or quiet; and
+deciding QI needs neither the solver stack nor matplotlib (the light install of the
+quickstart)."""
 
 from __future__ import annotations
 
@@ -47,3 +49,19 @@ def test_proofs_show_a_bar_on_a_terminal_and_none_when_quiet(capsys, monkeypatch
     assert proofs_main.main(["--quick", "--quiet", "example1"]) == 0
     assert seen == [True, False]
     assert "1 of 1 passed (quick profile" in capsys.readouterr().out
+
+
+def test_deciding_qi_imports_neither_the_solver_stack_nor_matplotlib():
+    """What docs/quickstart.rst promises to a light install (``--no-deps`` plus the core)."""
+    import subprocess
+    import sys
+
+    from tests.cli import ROOT
+
+    code = ("import sys, qigraph as qg; from qigraph.cli import main; "
+            "p = qg.load('examples/not-qi-forgetting.toml'); qg.check(p.plant, p.structure); "
+            "qg.explain(p.plant, p.structure); qg.certify(p.plant, p.structure); "
+            "print(sorted(m for m in ('cvxpy', 'clarabel', 'matplotlib') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+    assert done.stdout == "[]\n", done.stderr
