@@ -14,7 +14,7 @@ MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rationa
            "synthesis.simulate", "synthesis.formulation", "synthesis.invariance",
            "synthesis.export", "synthesis.text", "plot", "cli.solve",
            "certificates", "verifier", "nearest", "explanation", "cli.certify", "cli.verify",
-           "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic"]
+           "cli.explain", "cli.closure", "cli.plot", "progress", "strategies", "sampling", "testing", "symbolic"]
 
 
 @pytest.mark.parametrize("name", MODULES)
