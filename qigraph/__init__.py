@@ -23,6 +23,7 @@ from .classes import (
     time_varying_delays,
 )
 from .errors import InvalidInputError, QIGraphError
+from .explanation import explain
 from .graph import time_expanded_graph
 from .io import Problem, dump, dumps, load, loads
 from .methods import METHODS
@@ -64,6 +65,7 @@ __all__ = [
     "delays",
     "dump",
     "events",
+    "explain",
     "load",
     "loads",
     "dumps",

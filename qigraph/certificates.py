@@ -63,14 +63,14 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 from .io import Problem
-from .methods import theorem_count
 from .output import write_output
 from .plant import Plant, as_plant, require_compatible
 from .qi import check
 from .rational import format_rational
+from .report import theorem_count
 from .structure import InformationStructure
 
-__all__ = ["FORMAT", "certify", "certificate_text", "write_certificate", "theorem_count"]
+__all__ = ["FORMAT", "certify", "certificate_text", "write_certificate"]
 
 FORMAT = "qigraph-certificate/1"
 """The ``format`` string of the certificates this version writes and reads."""

@@ -56,7 +56,7 @@ from .plant import ARITHMETICS
 from .report import Violation
 
 __all__ = ["Method", "Outcome", "register_method", "unregister_method", "get_method",
-           "method_names", "METHODS", "theorem_count"]
+           "method_names", "METHODS"]
 
 
 @dataclass(frozen=True)
@@ -173,20 +173,3 @@ def get_method(name: str) -> Method:
 def method_names() -> tuple[str, ...]:
     """The registered methods' names, in registration order."""
     return tuple(_METHODS)
-
-
-def theorem_count(horizon: int) -> int:
-    r"""The number of Theorem 1's block inequalities for horizon :math:`N`: the tuples
-    :math:`(k, j, h, g)` with :math:`1 \le k \le N-1`, :math:`0 \le j \le k-1`,
-    :math:`j+1 \le h \le k`, :math:`0 \le g \le h-j-1`, which is
-    :math:`\sum_{k=1}^{N-1} k(k+1)(k+2)/6 = (N-1)N(N+1)(N+2)/24`.
-
-    Examples
-    --------
-    >>> [theorem_count(N) for N in range(1, 6)]
-    [0, 1, 5, 15, 35]
-    >>> theorem_count(10_000)
-    416749995832500
-    """
-    N = horizon
-    return (N - 1) * N * (N + 1) * (N + 2) // 24 if N >= 1 else 0

@@ -50,10 +50,10 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
-from .methods import METHODS, Method, Outcome, get_method, register_method, theorem_count
+from .methods import METHODS, Method, Outcome, get_method, register_method
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
-from .report import QIReport, Violation, inequality_text
+from .report import QIReport, Violation, inequality_text, theorem_count
 from .structure import InformationStructure
 
 __all__ = ["check", "decide", "check_patterns", "deciding_methods", "pattern_methods",

@@ -40,7 +40,7 @@ import numpy as np
 from .errors import InvalidInputError
 
 __all__ = ["FLOATS", "MAX_DIGITS", "MAX_EXPONENT", "TEXT_DIGITS", "FloatText", "FloatWarning",
-           "RationalMatrix", "as_fraction", "as_rational_matrix", "exponent_ok", "float_note",
+           "ParsedFloats", "RationalMatrix", "as_fraction", "as_rational_matrix", "exponent_ok", "float_note",
            "format_rational", "int_text", "show"]
 
 

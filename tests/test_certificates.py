@@ -13,8 +13,9 @@ import sympy
 from hypothesis import event, given, settings
 
 import qigraph as qg
-from qigraph.certificates import FORMAT, certify, theorem_count, write_certificate
+from qigraph.certificates import FORMAT, certify, write_certificate
 from qigraph.cli import main
+from qigraph.report import theorem_count
 
 from . import definition
 from .strategies import cases, examples

@@ -19,7 +19,7 @@ def test_report_to_dict_and_numeric_tolerance():
     out = report.to_dict()
     assert out["qi"] is False and out["arithmetic"] == "numeric" and out["tolerance"] == 1e-6
     assert out["violations"] == [{"k": 2, "h": 2, "g": 0, "j": 0, "a": 0, "c": 1, "d": 0, "b": 2}]
-    assert set(out) == {"qi", "method", "arithmetic", "inequalities", "violations",
+    assert set(out) == {"qi", "method", "arithmetic", "inequalities", "examined", "violations",
                         "violated_entries", "tolerance"}
     exact = qg.check(problem.plant, problem.structure).to_dict()
     assert "tolerance" not in exact and exact["arithmetic"] == "exact"

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 import qigraph as qg
-from qigraph.methods import theorem_count
+from qigraph.report import theorem_count
 
 __all__ = ["EXACT", "assert_valid", "assert_report_shape"]
 
