@@ -9,7 +9,8 @@ A certificate is a JSON tree (DESIGN.md, Certificates) embedding the problem
 **Not QI.**  For the first violation :math:`(k, h, g, j, a, c, d, b)` of Theorem 1 found
 by :func:`qigraph.check`, write :math:`r = km + a`, :math:`i = hp + c`,
 :math:`l = (h-g-1)m + d`, :math:`s = jp + b`, :math:`\mathbf G = \mathbf{CB}` and
-:math:`x = \mathbf G(i, l) = (C A^g B)(c, d) \ne 0`.  With the single-entry matrices
+:math:`x = \mathbf G(i, l) = (C A^g B)(c, d) \ne 0` (for a time-varying plant block
+:math:`(h, l)` of :math:`\mathbf{CB}`, :math:`(C_h A_{h-1} \cdots A_{l+1} B_l)(c, d)`).  With the single-entry matrices
 :math:`E_1 = E_{r,i}` and :math:`E_2 = E_{l,s}`, both in :math:`\mathrm{Sparse}(\mathbf S)`
 because :math:`S_{k,h}(a,c) = S_{h-g-1,j}(d,b) = 1`:
 
@@ -46,7 +47,8 @@ because :math:`S_{k,h}(a,c) = S_{h-g-1,j}(d,b) = 1`:
 **QI.**  The certificate records the Markov patterns :math:`\Delta_0..\Delta_{N-2}` (0/1
 lists, ``(p, m)`` each) and the number of Theorem 1's block inequalities
 :math:`S_{k,h}\Delta_g S_{h-g-1,j} \le S_{k,j}`, all of which hold; ``verify`` recomputes
-the patterns and redoes the test.
+the patterns and redoes the test.  For a time-varying plant ``markov_patterns`` lists,
+for :math:`h = 1..N-1`, the row :math:`[\Delta_{h,0}, \dots, \Delta_{h,h-1}]`.
 
 **Arithmetic.**  Only ``exact`` certificates exist.  A witness is an exact statement
 about one plant; under ``structural`` arithmetic a violation may vanish for the actual
@@ -58,7 +60,6 @@ parameters cannot confirm.  ``numeric`` verdicts depend on a tolerance.  Both ar
 from __future__ import annotations
 
 import json
-from fractions import Fraction
 from pathlib import Path
 
 from .errors import InvalidInputError
@@ -139,13 +140,17 @@ def certify(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     if report.qi:
         patterns = plant.markov_patterns(max(N - 1, 0))
-        tree["markov_patterns"] = [pattern.astype(int).tolist() for pattern in patterns]
+        if patterns.time_varying:  # row h - 1 lists Delta_{h,0} .. Delta_{h,h-1}
+            tree["markov_patterns"] = [[patterns.block(h, l).astype(int).tolist()
+                                        for l in range(h)] for h in range(1, N)]  # noqa: E741
+        else:
+            tree["markov_patterns"] = [pattern.astype(int).tolist() for pattern in patterns]
         tree["inequalities"] = theorem_count(N)
         return tree
     v = report.violations[0]
     r, i = v.k * m + v.a, v.h * p + v.c
     l, s = (v.h - v.g - 1) * m + v.d, v.j * p + v.b  # noqa: E741
-    x = _markov_entry(plant, g=v.g, c=v.c, d=v.d)
+    x = plant.markov_parameter(v.h, v.h - v.g - 1)[v.c, v.d]
     tree["violation"] = v.to_dict()
     tree["witness"] = {"L": [[r, i, 1]], "Lprime": [[l, s, 1]], "entry": [r, s],
                        "value": format_rational(x)}
@@ -177,10 +182,3 @@ def certificate_text(certificate: dict) -> str:
     lines = [f"  {json.dumps(key)}: {json.dumps(value)}" for key, value in certificate.items()]
     return "{\n" + ",\n".join(lines) + "\n}\n"
 
-
-def _markov_entry(plant: Plant, *, g: int, c: int, d: int) -> Fraction:
-    r""":math:`(C A^g B)(c, d)`, exactly, by propagating column :math:`d` of :math:`B`."""
-    v = list(plant.B[:, d])
-    for _ in range(g):
-        v = [sum((a * x for a, x in zip(row, v, strict=True)), Fraction(0)) for row in plant.A]
-    return sum((a * x for a, x in zip(plant.C[c], v, strict=True)), Fraction(0))

@@ -69,7 +69,7 @@ class Chain:
         path = (("y", v.b, v.j), ("u", v.d, v.l), ("y", v.c, v.h), ("u", v.a, v.k))
         return cls(v, path, (path[0], path[3]))
 
-    def path_text(self) -> str:
+    def path_text(self, *, time_varying: bool = False) -> str:
         """The path with its edge kinds, and the missing edge.
 
         Examples
@@ -78,12 +78,14 @@ class Chain:
         ('y', 2, 0) -information-> ('u', 0, 1) -plant, Delta_0-> ('y', 1, 2) -information-> ('u', 0, 2); no edge ('y', 2, 0) -> ('u', 0, 2)
         """
         y0, u1, y2, u3 = self.path
-        return (f"{y0} -information-> {u1} -plant, Delta_{self.violation.g}-> {y2} "
+        delta = self.violation.pattern(time_varying=time_varying)
+        return (f"{y0} -information-> {u1} -plant, {delta}-> {y2} "
                 f"-information-> {u3}; no edge {self.missing[0]} -> {self.missing[1]}")
 
-    def to_dict(self) -> dict:
+    def to_dict(self, *, time_varying: bool = False) -> dict:
         """JSON: the violation, the chain in words, the path and the missing edge."""
-        return {"violation": self.violation.to_dict(), "chain": self.violation.describe(),
+        return {"violation": self.violation.to_dict(),
+                "chain": self.violation.describe(time_varying=time_varying),
                 "path": [list(node) for node in self.path],
                 "missing_edge": [list(node) for node in self.missing]}
 
@@ -116,6 +118,8 @@ class Explanation:
         The entries ``(k, j, a, b)`` the QI closure adds to :math:`\mathbf S`, sorted.
     tolerance : float or None
         The relative tolerance of the ``numeric`` arithmetic, else None.
+    time_varying : bool
+        Whether the plant varies with time (the chains then name :math:`\Delta_{h,l}`).
     """
 
     qi: bool
@@ -124,6 +128,7 @@ class Explanation:
     witnesses: np.ndarray
     additions: np.ndarray
     tolerance: float | None = None
+    time_varying: bool = False
 
     @cached_property
     def chains(self) -> tuple[Chain, ...]:
@@ -161,7 +166,8 @@ class Explanation:
             "qi": self.qi, "method": self.method, "arithmetic": self.arithmetic, **tolerance,
             "violated_entries": int(self.witnesses.size),
             "blocks": [{"k": k, "j": j, "missing": len(chains),
-                        "entries": [{"a": c.violation.a, "b": c.violation.b, **c.to_dict()}
+                        "entries": [{"a": c.violation.a, "b": c.violation.b,
+                                     **c.to_dict(time_varying=self.time_varying)}
                                     for c in chains]}
                        for (k, j), chains in self.blocks().items()],
             "closure_adds": [{"k": k, "j": j, "a": a, "b": b}
@@ -177,7 +183,7 @@ class Explanation:
             return (f"QI ({how}, method {self.method}): every "
                     "information-plant-information path has its direct information edge; "
                     "nothing to explain")
-        groups = self._groups()
+        groups, tv = self._groups(), self.time_varying
         generic = (" (for generic plants with this graph; exact arithmetic may still find QI)"
                    if self.arithmetic == "structural" else "")
         lines = [f"NOT QI ({how}, method {self.method}): "
@@ -189,9 +195,10 @@ class Explanation:
             for chain in self._chains(start, min(stop, start + per_block)):
                 v = chain.violation
                 lines.append(f"    S_{{{k},{j}}}[{v.a}, {v.b}] = 0 but "
-                             f"(S_{{{k},{v.h}}} Delta_{v.g} S_{{{v.l},{j}}})[{v.a}, {v.b}] = 1:")
-                lines.append(f"      {v.describe()}")
-                lines.append(f"      path: {chain.path_text()}")
+                             f"(S_{{{k},{v.h}}} {v.pattern(time_varying=tv)} "
+                             f"S_{{{v.l},{j}}})[{v.a}, {v.b}] = 1:")
+                lines.append(f"      {v.describe(time_varying=tv)}")
+                lines.append(f"      path: {chain.path_text(time_varying=tv)}")
             if missing > per_block:
                 lines.append(f"    ... and {missing - per_block} more in this block")
         lines.append("  Information that would restore convexity (the QI closure adds "
@@ -256,5 +263,6 @@ def explain(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     return Explanation(qi=not violated, method="product", arithmetic=arithmetic,
                        witnesses=np.ascontiguousarray(table, dtype=np.int32).view(WITNESS)[:, 0],
                        additions=additions,
-                       tolerance=float(rtol) if arithmetic == "numeric" else None)
+                       tolerance=float(rtol) if arithmetic == "numeric" else None,
+                       time_varying=deltas.time_varying)
 

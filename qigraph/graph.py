@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .markov import as_patterns
 from .plant import NUMERIC_RTOL, as_plant, require_compatible
 from .report import Violation
 from .structure import InformationStructure
@@ -88,11 +89,12 @@ def from_patterns(structure: InformationStructure, deltas) -> nx.DiGraph:
         if k < N:
             G.add_edges_from(((("y", int(b), j), ("u", int(a), k)) for a, b in np.argwhere(block)),
                              kind="information")
+    deltas = as_patterns(deltas)
     for h in range(1, N):
         for l in range(h):  # noqa: E741 - the paper's l = h - g - 1
             g = h - l - 1
             G.add_edges_from(((("u", int(d), l), ("y", int(c), h))
-                              for c, d in np.argwhere(deltas[g])), kind="plant", g=g)
+                              for c, d in np.argwhere(deltas.block(h, l))), kind="plant", g=g)
     return G
 
 

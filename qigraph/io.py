@@ -67,7 +67,8 @@ class Problem:
 
     def to_dict(self) -> dict:
         """The problem file's tree, JSON-ready, with exact rationals as ints or strings."""
-        plant = {key: self.plant.rational(key).rows() for key in "ABCDH"}
+        plant = {key: self.plant.rational(key).rows() if not self.plant.listed(key) else
+                 [M.rows() for M in self.plant.rational(key)] for key in "ABCDH"}
         tree = {"plant": plant, "structure": _structure_tree(self.structure)}
         if self.control is not None:
             tree["control"] = self.control.to_dict()

@@ -35,6 +35,7 @@ import numpy as np
 from . import binary
 from .classes import CLASS_CLOSURES
 from .errors import InvalidInputError
+from .markov import as_patterns
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, require_compatible
 from .structure import InformationStructure
 
@@ -93,7 +94,13 @@ def close_stacked(S: np.ndarray, deltas, *, horizon: int, inputs: int, outputs: 
     S = np.asarray(S, dtype=bool)
     if N < 2:
         return np.array(S)
-    toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
+    deltas = as_patterns(deltas)
+    if deltas.time_varying:  # block row k of bold Delta over columns l < k, as it is
+        Delta = deltas.stacked(N, outputs=p, inputs=m)
+        row_of_delta = lambda k: Delta[k * p:(k + 1) * p, :k * m]  # noqa: E731
+    else:  # the same row from the Toeplitz strip Delta_{N-2} .. Delta_0
+        toeplitz = np.concatenate([deltas[g] for g in reversed(range(N - 1))], axis=1)
+        row_of_delta = lambda k: toeplitz[:, -m * k:]  # noqa: E731
     # Kept packed, and appended to as the rows are closed: the rows of S and those of phi
     # (block row 0 of phi is zero).  Row l of S has its ones in columns < (l // m + 1) p,
     # so the first k m rows and ceil(k p / 64) words are S_{<k, <k} (the kernel takes
@@ -102,10 +109,10 @@ def close_stacked(S: np.ndarray, deltas, *, horizon: int, inputs: int, outputs: 
     rows[:m] = binary.pack(S[:m, :N * p])
     phi = np.zeros_like(rows, shape=(N * p, rows.shape[1]))
     for k in range(1, N):
-        # phi block row k = sum_g Delta_g S_{k-g-1, .}: rows < k, already closed.
+        # phi block row k = sum_l Delta_{k,l} S_{l, .}: rows < k, already closed.
         used = -(-k * p // 64)
         phi[k * p:(k + 1) * p, :used] = binary.or_product(
-            binary.Packed.of(toeplitz[:, -m * k:]),
+            binary.Packed.of(np.ascontiguousarray(row_of_delta(k))),
             binary.Packed(np.ascontiguousarray(rows[:m * k, :used]), k * p)).words
         # row <- row + row phi: one step reaches the fixpoint, since phi phi <= phi.
         used = -(-(k + 1) * p // 64)
@@ -174,7 +181,7 @@ def closure(plant: Plant, structure: InformationStructure, *, arithmetic: str = 
     """
     deltas = _patterns(plant, structure, arithmetic=arithmetic, rtol=rtol)
     within = CLASS_CLOSURES.get(structure.kind)
-    if within is not None:
+    if within is not None and not deltas.time_varying:  # stated with Delta_g
         return within(structure, deltas)
     S = close_stacked(structure.stacked(), deltas, horizon=structure.horizon,
                       inputs=structure.inputs, outputs=structure.outputs)
@@ -315,11 +322,7 @@ class _QITest:
     def __init__(self, deltas, *, horizon: int, inputs: int, outputs: int):
         N, m, p = horizon, inputs, outputs
         self.N, self.m, self.p = N, m, p
-        Delta = np.zeros((p * N, m * N), dtype=bool)
-        for h in range(1, N):
-            for l in range(h):  # noqa: E741 - the paper's h - g - 1
-                Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
-        self.Delta = Delta
+        self.Delta = as_patterns(deltas).stacked(N, outputs=p, inputs=m)
 
     def _excess(self, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         N, m, p = self.N, self.m, self.p

@@ -33,6 +33,7 @@ import numpy as np
 from . import binary
 from .errors import InvalidInputError
 from .limits import check_count, check_horizon
+from .markov import MarkovPatterns, TimeVaryingPatterns
 from .rational import FloatWarning, RationalMatrix, show
 from .structure import InformationStructure
 
@@ -111,24 +112,44 @@ class Plant:
 
     def __init__(self, A, B, C=None, *, D=None, H=None, floats: str = "exact"):
         notes: list[str] = []
-        A = RationalMatrix.of(A, key="A", floats=floats, notes=notes)
-        n = A.shape[0]
-        if A.shape != (n, n):
-            raise InvalidInputError("A", expected="a square matrix", found=f"shape {A.shape}")
+        given = {"A": A, "B": B, "C": C, "D": D, "H": H}
+        lists = {key: value for key, value in given.items() if _is_list_of_matrices(value)}
+        horizon = None
+        for key, value in lists.items():  # one length N for every list
+            if horizon is None:
+                horizon, first = len(value), key
+            elif len(value) != horizon:
+                raise InvalidInputError(
+                    key, expected=f"a list of {horizon} matrices, one per time k = 0.."
+                    f"{horizon - 1}, as {first}", found=f"{len(value)} matrices")
+
+        def read(key, shape):
+            if key not in lists:
+                return RationalMatrix.of(given[key], key=key, shape=shape, floats=floats,
+                                         notes=notes)
+            out = []
+            for k, value in enumerate(lists[key]):  # the shape of time 0 holds for every k
+                out.append(RationalMatrix.of(value, key=f"{key}[{k}]", shape=shape,
+                                             floats=floats, notes=notes))
+                shape = out[0].shape
+            return tuple(out)
+
+        A = read("A", None)
+        n = _first(A).shape[0]
+        if _first(A).shape != (n, n):
+            raise InvalidInputError("A[0]" if "A" in lists else "A", expected="a square matrix",
+                                    found=f"shape {_first(A).shape}")
         if n == 0:
             raise InvalidInputError("A", expected="at least one state", found="an empty matrix")
-        B = RationalMatrix.of(B, key="B", shape=(n, None), floats=floats, notes=notes)
-        if B.shape[1] == 0:
+        B = read("B", (n, None))
+        if _first(B).shape[1] == 0:
             raise InvalidInputError("B", expected="at least one input", found="0 columns")
-        C = RationalMatrix.identity(n) if C is None else RationalMatrix.of(
-            C, key="C", shape=(None, n), floats=floats, notes=notes)
-        if C.shape[0] == 0:
+        C = RationalMatrix.identity(n) if C is None else read("C", (None, n))
+        if _first(C).shape[0] == 0:
             raise InvalidInputError("C", expected="at least one output", found="0 rows")
-        D = RationalMatrix.identity(n) if D is None else RationalMatrix.of(
-            D, key="D", shape=(n, None), floats=floats, notes=notes)
-        nw, p = D.shape[1], C.shape[0]
-        H = RationalMatrix.zeros(p, nw) if H is None else RationalMatrix.of(
-            H, key="H", shape=(p, nw), floats=floats, notes=notes)
+        D = RationalMatrix.identity(n) if D is None else read("D", (n, None))
+        nw, p = _first(D).shape[1], _first(C).shape[0]
+        H = RationalMatrix.zeros(p, nw) if H is None else read("H", (p, nw))
         if notes:
             more = f" (and {len(notes) - 1} more entries like it)" if len(notes) > 1 else ""
             warnings.warn(FloatWarning(
@@ -137,15 +158,27 @@ class Plant:
                 stacklevel=2)
         self._matrices = {"A": A, "B": B, "C": C, "D": D, "H": H}
         self._patterns: dict[tuple[str, float], list[np.ndarray]] = {}
+        self._values: list[np.ndarray] | None = None  # exact C A^g B or CB blocks, made once
+        self._cb: dict[int, np.ndarray] = {}
+        self.horizon = horizon
 
-    A = property(lambda self: self._matrices["A"].fractions(),
-                 doc=":math:`A`, ``(n, n)``, a read-only object array of Fraction.")
-    B = property(lambda self: self._matrices["B"].fractions(), doc=":math:`B`, ``(n, m)``.")
-    C = property(lambda self: self._matrices["C"].fractions(), doc=":math:`C`, ``(p, n)``.")
-    D = property(lambda self: self._matrices["D"].fractions(),
+    time_varying = property(lambda self: self.horizon is not None,
+                            doc="Whether some matrix is a list, one per time.")
+
+    A = property(lambda self: self._fractions("A"),
+                 doc=":math:`A`, ``(n, n)``, a read-only object array of Fraction (for a "
+                 "list-valued :math:`A`, a tuple of them, one per time).")
+    B = property(lambda self: self._fractions("B"), doc=":math:`B`, ``(n, m)``.")
+    C = property(lambda self: self._fractions("C"), doc=":math:`C`, ``(p, n)``.")
+    D = property(lambda self: self._fractions("D"),
                  doc=":math:`D`, ``(n, n_w)``: how the disturbance enters the state.")
-    H = property(lambda self: self._matrices["H"].fractions(),
+    H = property(lambda self: self._fractions("H"),
                  doc=":math:`H`, ``(p, n_w)``: how the disturbance enters the output.")
+
+    def _fractions(self, name: str):
+        M = self._matrices[name]
+        return M.fractions() if isinstance(M, RationalMatrix) else tuple(
+            X.fractions() for X in M)
 
     @classmethod
     def from_statespace(cls, sys, *, disturbances=None, floats: str = "decimal") -> Plant:
@@ -224,27 +257,39 @@ class Plant:
         extra = {} if not chosen else {"D": B[:, chosen], "H": feedthrough[:, chosen]}
         return cls(np.asarray(sys.A), B[:, controls], np.asarray(sys.C), floats=floats, **extra)
 
-    def rational(self, name: str) -> RationalMatrix:
+    def rational(self, name: str, k: int | None = None):
         """The exact matrix ``name`` (one of ``"A"``, ``"B"``, ``"C"``, ``"D"``, ``"H"``)
         as a :class:`~qigraph.rational.RationalMatrix` (integer numerators over a common
-        denominator).
+        denominator): at time ``k`` when given, else as stored (a tuple of them, one per
+        time, when the matrix is a list).
 
         Examples
         --------
         >>> Plant([["1/2"]], [[1]]).rational("A").numerators.tolist()
         [[1]]
+        >>> Plant([[[1]], [[2]]], [[1]]).rational("A", 1).numerators.tolist()
+        [[2]]
         """
         if name not in self._matrices:
             raise InvalidInputError("name", expected="one of A, B, C, D, H", found=show(name))
-        return self._matrices[name]
+        M = self._matrices[name]
+        if k is None or isinstance(M, RationalMatrix):
+            return M
+        return M[k]
 
-    n = property(lambda self: self._matrices["A"].shape[0], doc="Number of states.")
-    m = property(lambda self: self._matrices["B"].shape[1], doc="Number of inputs.")
-    p = property(lambda self: self._matrices["C"].shape[0], doc="Number of outputs.")
-    nw = property(lambda self: self._matrices["D"].shape[1], doc="Number of disturbances.")
+    def listed(self, name: str) -> bool:
+        """Whether the matrix ``name`` is a list, one per time."""
+        return not isinstance(self._matrices[name], RationalMatrix)
+
+    n = property(lambda self: _first(self._matrices["A"]).shape[0], doc="Number of states.")
+    m = property(lambda self: _first(self._matrices["B"]).shape[1], doc="Number of inputs.")
+    p = property(lambda self: _first(self._matrices["C"]).shape[0], doc="Number of outputs.")
+    nw = property(lambda self: _first(self._matrices["D"]).shape[1],
+                  doc="Number of disturbances.")
 
     def __repr__(self) -> str:
-        return f"Plant(n={self.n}, m={self.m}, p={self.p}, nw={self.nw})"
+        tail = "" if self.horizon is None else f", horizon={self.horizon}"
+        return f"Plant(n={self.n}, m={self.m}, p={self.p}, nw={self.nw}{tail})"
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, Plant):
@@ -255,12 +300,39 @@ class Plant:
 
     def markov_pattern(self, g: int, *, arithmetic: str = "exact",
                        rtol: float = NUMERIC_RTOL) -> np.ndarray:
-        r""":math:`\Delta_g = \mathrm{Struct}(C A^g B)` as a ``(p, m)`` bool array."""
+        r""":math:`\Delta_g = \mathrm{Struct}(C A^g B)` as a ``(p, m)`` bool array (a
+        time-invariant plant; see :meth:`markov_block`)."""
+        self._require_invariant("g", what="Delta_g")
         return self.markov_patterns(g + 1, arithmetic=arithmetic, rtol=rtol)[g]
 
+    def markov_block(self, h: int, l: int, *, arithmetic: str = "exact",  # noqa: E741
+                     rtol: float = NUMERIC_RTOL) -> np.ndarray:
+        r""":math:`\Delta_{h,l}`, the pattern of block :math:`(h, l)` of :math:`\mathbf{CB}`
+        (:math:`l < h`): :math:`\Delta_{h-l-1}` for a time-invariant plant,
+        :math:`\mathrm{Struct}(C_h A_{h-1} \cdots A_{l+1} B_l)` for a time-varying one.
+
+        Examples
+        --------
+        >>> plant = Plant([[[1]], [[0]], [[1]]], [[1]])
+        >>> [int(plant.markov_block(h, 0)[0, 0]) for h in (1, 2, 3)]
+        [1, 0, 0]
+        """
+        if not (isinstance(h, int) and isinstance(l, int) and 0 <= l < h):
+            raise InvalidInputError("(h, l)", expected="integers 0 <= l < h",
+                                    found=f"{show(h)}, {show(l)}")
+        if self.time_varying:
+            if h > self.horizon:
+                raise InvalidInputError("h", expected=f"at most the horizon {self.horizon}",
+                                        found=str(h))
+            return self.markov_patterns(0, arithmetic=arithmetic, rtol=rtol).block(h, l)
+        return self.markov_patterns(h - l, arithmetic=arithmetic, rtol=rtol)[h - l - 1]
+
     def markov_patterns(self, count: int, *, arithmetic: str = "exact",
-                        rtol: float = NUMERIC_RTOL) -> tuple[np.ndarray, ...]:
-        r"""The patterns :math:`\Delta_0, \dots, \Delta_{count-1}`.
+                        rtol: float = NUMERIC_RTOL) -> MarkovPatterns | TimeVaryingPatterns:
+        r"""The patterns :math:`\Delta_0, \dots, \Delta_{count-1}` (a
+        :class:`~qigraph.markov.MarkovPatterns`, a tuple), or for a time-varying plant
+        every :math:`\Delta_{h,l}` of its horizon (a
+        :class:`~qigraph.markov.TimeVaryingPatterns`; ``count`` is then not used).
 
         Results are cached per arithmetic; the returned arrays are read-only.
 
@@ -277,6 +349,11 @@ class Plant:
         if arithmetic == "numeric":
             rtol = check_rtol(rtol)
         key = (arithmetic, rtol if arithmetic == "numeric" else 0.0)
+        if self.time_varying:
+            if key not in self._patterns:
+                self._patterns[key] = TimeVaryingPatterns(_time_varying_patterns(
+                    self, arithmetic=arithmetic, rtol=rtol))
+            return self._patterns[key]
         cache = self._patterns.setdefault(key, [])
         if len(cache) < count:
             compute = {"exact": self._exact, "structural": self._structural,
@@ -284,14 +361,45 @@ class Plant:
             for pattern in compute(start=len(cache), stop=count, rtol=rtol):
                 pattern.flags.writeable = False
                 cache.append(pattern)
-        return tuple(cache[:count])
+        return MarkovPatterns(cache[:count])
+
+    def markov_parameter(self, h: int, l: int) -> np.ndarray:  # noqa: E741
+        r"""Block :math:`(h, l)` of :math:`\mathbf{CB}`, exactly, for :math:`0 \le l < h`:
+        :math:`C A^{h-l-1} B`, or :math:`C_h A_{h-1} \cdots A_{l+1} B_l` for a
+        time-varying plant (zero for :math:`h = N`, which has no :math:`C_N`).  A
+        read-only ``(p, m)`` object array of Fraction, cached: the one exact source of
+        Markov parameters (:meth:`stacked_cb`, certificates, sampling and synthesis read
+        it).
+
+        Examples
+        --------
+        >>> Plant([[2]], [[1]], [[3]]).markov_parameter(3, 0)
+        array([[Fraction(12, 1)]], dtype=object)
+        """
+        if not (isinstance(h, int) and isinstance(l, int) and 0 <= l < h):
+            raise InvalidInputError("(h, l)", expected="integers 0 <= l < h",
+                                    found=f"{show(h)}, {show(l)}")
+        if self.time_varying:
+            if h > self.horizon:
+                raise InvalidInputError("h", expected=f"at most the horizon {self.horizon}",
+                                        found=str(h))
+            if self._values is None:
+                self._values = _time_varying_values(self)
+            return self._values[h][l]
+        g = h - l - 1
+        values = self._values = self._values or []
+        if len(values) <= g:
+            values.extend(_invariant_values(self, start=len(values), stop=max(g + 1,
+                                                                           2 * len(values))))
+        return values[g]
 
     def stacked_cb(self, horizon: int) -> np.ndarray:
         r"""The exact stacked matrix :math:`\mathbf{CB}`, shape ``(p(N+1), m(N+1))``.
 
-        Block :math:`(h, l)` is :math:`C A^{h-l-1} B` for :math:`l < h \le N` and zero
-        otherwise (:math:`\mathbf{CB} = (I \otimes C)\,\mathbf E\,(I \otimes B)`,
-        appendix).  Entries are Fractions.
+        Block :math:`(h, l)` is :meth:`markov_parameter` ``(h, l)`` for
+        :math:`l < h \le N` and zero otherwise (:math:`\mathbf{CB} = (I \otimes
+        C)\,\mathbf E\,(I \otimes B)`, appendix).  Entries are Fractions; the array is
+        read-only and cached per horizon.
 
         Examples
         --------
@@ -300,26 +408,23 @@ class Plant:
                [Fraction(1, 1), Fraction(0, 1), Fraction(0, 1)],
                [Fraction(2, 1), Fraction(1, 1), Fraction(0, 1)]], dtype=object)
         """
-        import flint
-
         N, m, p = check_horizon(horizon), self.m, self.p
-        out = np.full((p * (N + 1), m * (N + 1)), Fraction(0), dtype=object)
-        A, X, C = (flint.fmpq_mat(M.shape[0], M.shape[1],
-                                  [flint.fmpq(x.numerator, x.denominator) for x in M.flat])
-                   for M in (self.A, self.B, self.C))
-        for g in range(N):
-            block = np.array([Fraction(int(x.p), int(x.q)) for x in (C * X).entries()],
-                             dtype=object).reshape(p, m)
-            for l in range(N - g):  # noqa: E741
-                h = l + g + 1
-                out[h * p:(h + 1) * p, l * m:(l + 1) * m] = block
-            X = A * X
-        return out
+        self._require_horizon(N)
+        if N not in self._cb:
+            if N and not self.time_varying:
+                self.markov_parameter(N, 0)  # C A^g B for every g < N at once
+            out = np.full((p * (N + 1), m * (N + 1)), Fraction(0), dtype=object)
+            for h in range(1, N + 1):
+                for l in range(h):  # noqa: E741
+                    out[h * p:(h + 1) * p, l * m:(l + 1) * m] = self.markov_parameter(h, l)
+            out.flags.writeable = False
+            self._cb[N] = out
+        return self._cb[N]
 
     def stacked_cb_pattern(self, horizon: int, *, arithmetic: str = "exact",
                            rtol: float = NUMERIC_RTOL) -> np.ndarray:
         r""":math:`\boldsymbol\Delta = \mathrm{Struct}(\mathbf{CB})`, block :math:`(h, l)`
-        equal to :math:`\Delta_{h-l-1}` for :math:`l < h \le N`.
+        equal to :math:`\Delta_{h,l}` for :math:`l < h \le N`.
 
         Examples
         --------
@@ -328,13 +433,21 @@ class Plant:
                [1, 0, 0],
                [0, 1, 0]])
         """
-        N, m, p = check_horizon(horizon), self.m, self.p
+        N = check_horizon(horizon)
+        self._require_horizon(N)
         deltas = self.markov_patterns(N, arithmetic=arithmetic, rtol=rtol)
-        out = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)
-        for h in range(1, N + 1):
-            for l in range(h):  # noqa: E741
-                out[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
-        return out
+        return deltas.stacked(N + 1, outputs=self.p, inputs=self.m)
+
+    def _require_invariant(self, key: str, *, what: str) -> None:
+        if self.time_varying:
+            raise InvalidInputError(
+                key, expected=f"a time-invariant plant for {what}",
+                found=f"a time-varying plant (horizon {self.horizon}); use markov_block(h, l)")
+
+    def _require_horizon(self, N: int) -> None:
+        if self.time_varying and N != self.horizon:
+            raise InvalidInputError("horizon", expected=f"the plant's horizon {self.horizon} "
+                                    "(its matrices are lists of that length)", found=str(N))
 
     # -- the three arithmetics ------------------------------------------------------
     def _exact(self, *, start: int, stop: int, rtol: float):
@@ -439,10 +552,23 @@ def require_compatible(plant, structure) -> None:
     Traceback (most recent call last):
         ...
     qigraph.errors.InvalidInputError: structure: expected blocks of shape (m, p) = (2, 1) to match the plant, found blocks of shape (1, 1)
+
+    A time-varying plant's lists are as long as the horizon:
+
+    >>> require_compatible(Plant([[[0]], [[1]]], [[1]]), qg.sensing([[1]], horizon=3))
+    Traceback (most recent call last):
+        ...
+    qigraph.errors.InvalidInputError: plant.A: expected a list of 3 matrices, one per time k = 0..2 (the structure's horizon 3), found 2 matrices
     """
     if not isinstance(plant, Plant):
         raise InvalidInputError("plant", expected="a qigraph.Plant", found=type(plant).__name__)
     require_signals(structure, inputs=plant.m, outputs=plant.p)
+    if plant.time_varying and plant.horizon != structure.horizon:
+        name = next(k for k in "ABCDH" if plant.listed(k))
+        N = structure.horizon
+        raise InvalidInputError(
+            f"plant.{name}", expected=f"a list of {N} matrices, one per time k = 0..{N - 1} "
+            f"(the structure's horizon {N})", found=f"{plant.horizon} matrices")
 
 
 def require_signals(structure, *, inputs: int, outputs: int) -> None:
@@ -650,4 +776,131 @@ def _apply(F: list[np.ndarray], X: np.ndarray, out: np.ndarray, *, m: int) -> np
         return _times(F[0], X, out)
     for k, f in enumerate(F):
         _times(f, X[:, k * m:(k + 1) * m], out[:, k * m:(k + 1) * m])
+    return out
+
+
+# -- time-varying plants and exact values ---------------------------------------------------
+
+def _first(M):
+    """A stored matrix, or the first of a list of them (their shapes agree)."""
+    return M if isinstance(M, RationalMatrix) else M[0]
+
+
+def _is_list_of_matrices(value) -> bool:
+    """Whether ``value`` is a list of matrices (a 3-D array or nested lists three deep)
+    rather than one matrix."""
+    if value is None or isinstance(value, RationalMatrix):
+        return False
+    if isinstance(value, np.ndarray):
+        return value.ndim == 3
+    if not isinstance(value, list | tuple):
+        return False
+    return len(value) > 0 and all(
+        isinstance(M, RationalMatrix) or (isinstance(M, np.ndarray) and M.ndim == 2) or (
+            isinstance(M, list | tuple) and len(M) > 0 and isinstance(M[0], list | tuple))
+        for M in value[:1])
+
+
+def _at(plant: Plant, name: str, k: int) -> RationalMatrix:
+    M = plant._matrices[name]
+    return M if isinstance(M, RationalMatrix) else M[k]
+
+
+def _flint(M: RationalMatrix, *, exact_values: bool):
+    """``M`` as a python-flint ``fmpq_mat`` (``exact_values``) or its numerators as an
+    ``fmpz_mat`` (the same zero pattern in every product: a positive scale per factor)."""
+    import flint
+
+    if exact_values:
+        d = M.denominator
+        return flint.fmpq_mat(*M.shape, [flint.fmpq(int(x), d) for x in M.numerators.flat])
+    return flint.fmpz_mat(*M.shape, [int(x) for x in M.numerators.flat])
+
+
+def _invariant_values(plant: Plant, *, start: int, stop: int) -> list[np.ndarray]:
+    r""":math:`C A^g B` exactly for :math:`start \le g < stop`, as read-only Fraction
+    arrays."""
+    A, X, C = (_flint(plant.rational(k), exact_values=True) for k in "ABC")
+    out = []
+    for g in range(stop):
+        if g >= start:
+            block = np.array([Fraction(int(x.p), int(x.q)) for x in (C * X).entries()],
+                             dtype=object).reshape(plant.p, plant.m)
+            block.flags.writeable = False
+            out.append(block)
+        if g + 1 < stop:
+            X = A * X
+    return out
+
+
+def _time_varying_values(plant: Plant) -> list[list[np.ndarray]]:
+    r"""``values[h][l]`` = :math:`C_h A_{h-1} \cdots A_{l+1} B_l` exactly for
+    :math:`l < h \le N-1`, and zero for :math:`h = N` (read-only Fraction arrays)."""
+    N, p, m = plant.horizon, plant.p, plant.m
+    A = [_flint(_at(plant, "A", k), exact_values=True) for k in range(N)]
+    B = [_flint(_at(plant, "B", k), exact_values=True) for k in range(N)]
+    C = [_flint(_at(plant, "C", k), exact_values=True) for k in range(N)]
+    zero = np.full((p, m), Fraction(0), dtype=object)
+    zero.flags.writeable = False
+    values = [[None] * h for h in range(N)] + [[zero] * N]
+    for l in range(N - 1):  # noqa: E741
+        X = B[l]
+        for h in range(l + 1, N):
+            block = np.array([Fraction(int(x.p), int(x.q)) for x in (C[h] * X).entries()],
+                             dtype=object).reshape(p, m)
+            block.flags.writeable = False
+            values[h][l] = block
+            if h + 1 < N:
+                X = A[h] * X
+    return values
+
+
+def _time_varying_patterns(plant: Plant, *, arithmetic: str, rtol: float) -> np.ndarray:
+    r"""``blocks[h, l]`` = :math:`\Delta_{h,l}` for :math:`l < h \le N-1` in the given
+    arithmetic, shape ``(N+1, N+1, p, m)`` (block row :math:`N` zero)."""
+    N, p, m = plant.horizon, plant.p, plant.m
+    out = np.zeros((N + 1, N + 1, p, m), dtype=bool)
+    mats = {name: [_at(plant, name, k) for k in range(N)] for name in "ABC"}
+    if arithmetic == "exact":  # integer numerators: the zero pattern of the exact product
+        A, B, C = ([_flint(M, exact_values=False) for M in mats[k]] for k in "ABC")
+        for l in range(N - 1):  # noqa: E741
+            X = B[l]
+            for h in range(l + 1, N):
+                entries = (C[h] * X).entries()
+                out[h, l] = np.fromiter(map(bool, entries), bool, len(entries)).reshape(p, m)
+                if h + 1 < N:
+                    X = A[h] * X
+        return out
+    walks = [[M.numerators != 0 for M in mats[k]] for k in "ABC"]
+    if arithmetic == "structural":
+        A, B, C = walks
+        for l in range(N - 1):  # noqa: E741
+            X = B[l]
+            for h in range(l + 1, N):
+                out[h, l] = binary.product(C[h], X)
+                if h + 1 < N:
+                    X = binary.product(A[h], X)
+        return out
+    # numeric: as Plant._numeric, one column l at a time, with the relative test against
+    # |C_h| |A_{h-1}| ... |B_l| and the columns rescaled by powers of two after each step.
+    A, B, C = ([_unit(M.floats(key=f"plant.{k}[{t}]")) for t, M in enumerate(mats[k])]
+               for k in "ABC")
+    for l in range(N - 1):  # noqa: E741
+        X, bound, walk = B[l], np.abs(B[l]), walks[1][l]
+        for h in range(l + 1, N):
+            value, scale = C[h] @ X, np.abs(C[h]) @ bound
+            lost = binary.product(walks[2][h], walk) & ~(scale > 0)
+            if lost.any():
+                c, d = (int(i) for i in np.argwhere(lost)[0])
+                raise InvalidInputError(
+                    "arithmetic", expected="Markov parameters whose magnitudes float64 can "
+                    "hold, for numeric arithmetic (exact arithmetic has no such limit)",
+                    found=f"|C_{h}| |A_{h - 1}| ... |B_{l}| underflows to 0 at [{c}, {d}], "
+                    "where the plant's graph has a walk")
+            out[h, l] = np.abs(value) > rtol * scale
+            if h + 1 < N:
+                X, bound, walk = A[h] @ X, np.abs(A[h]) @ bound, binary.product(walks[0][h], walk)
+                top = bound.max(axis=0, initial=0.0)
+                shift = np.where(top > 0, np.frexp(top)[1], 0)
+                X, bound = np.ldexp(X, -shift), np.ldexp(bound, -shift)
     return out

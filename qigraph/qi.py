@@ -52,6 +52,7 @@ from . import binary
 from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
 from .limits import MAX_PAIRS, check_count
+from .markov import as_patterns
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
 from .report import QIReport, Violation, inequality_text
@@ -148,7 +149,8 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     if method == "sampling":
         return _sampling(plant, structure, rng=rng, samples=samples, limit=max_violations)
     if method == "auto":
-        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
+        method = ("corollary" if structure.kind in REDUCED_TESTS and not plant.time_varying
+                  else "product")
     spec = METHODS[method]
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
@@ -206,7 +208,8 @@ def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto
                                 found=repr(arithmetic))
     require_compatible(plant, structure)
     if method == "auto":
-        method = "corollary" if structure.kind in REDUCED_TESTS else "product"
+        method = ("corollary" if structure.kind in REDUCED_TESTS and not plant.time_varying
+                  else "product")
     spec = METHODS[method]
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
@@ -315,6 +318,7 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
              limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S, B = structure.stacked(), structure.blocks()
+    deltas = as_patterns(deltas)
     count, violated, parts = 0, 0, []
     for k in range(1, N):
         # done[a, j p + b]: entry (k, j, a, b) has its witness, from the first (h, g) in
@@ -325,7 +329,8 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
             for g in range(h):
                 l = h - g - 1  # noqa: E741 - the paper's h - g - 1; j runs over 0..l
                 count += l + 1
-                T = binary.product(S_kh, deltas[g])
+                D = deltas.block(h, l)
+                T = binary.product(S_kh, D)
                 if not T.any():
                     continue
                 S_l = S[l * m:(l + 1) * m, :(l + 1) * p]
@@ -340,7 +345,7 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
                 # T[a, d] S_{l,j}[d, b], then the first c with S_{k,h}[a, c] Delta_g[c, d].
                 a, col = np.nonzero(new)
                 d = np.argmax(T[a] & S_l[:, col].T, axis=1)
-                c = np.argmax(S_kh[a] & deltas[g][:, d].T, axis=1)
+                c = np.argmax(S_kh[a] & D[:, d].T, axis=1)
                 j, b = np.divmod(col, p)
                 parts.append(_table(np.full_like(a, k), np.full_like(a, h), np.full_like(a, g),
                                     j, a, c, d, b))
@@ -497,6 +502,10 @@ def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
     r"""Block rows :math:`h = 1..N-1`, block columns :math:`l = 0..N-2` of bold
     :math:`\boldsymbol\Delta` (block :math:`\Delta_{h-l-1}` for :math:`l < h`), packed
     one block row at a time."""
+    deltas = as_patterns(deltas)
+    if deltas.time_varying:  # no Toeplitz structure: the blocks Delta_{h,l} as they are
+        Delta = deltas.stacked(N, outputs=p, inputs=m)[p:, :(N - 1) * m]
+        return binary.Packed(binary.pack(Delta), (N - 1) * m)
     # strip block q is Delta_{N-2-q} for q <= N-2, zero after: block row h is the window
     # of blocks N-1-h .. 2N-3-h.
     strip = np.zeros((p, (2 * N - 2) * m), dtype=bool)
@@ -512,10 +521,7 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
     ST = np.ascontiguousarray(S.T)
-    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)  # bold Delta, blocks (h, l)
-    for h in range(1, N + 1):
-        for l in range(h):  # noqa: E741
-            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
+    Delta = as_patterns(deltas).stacked(N + 1, outputs=p, inputs=m)  # bold Delta
     count, parts = 0, []
     done = np.zeros(S.shape, dtype=bool)  # entries with a witness: the first (i, jj)
     for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
@@ -550,6 +556,11 @@ def _graph(plant: Plant, structure: InformationStructure, deltas, *,
 def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
                limit: int | None) -> Outcome:
     test = REDUCED_TESTS.get(structure.kind)
+    if as_patterns(deltas).time_varying:
+        raise InvalidInputError(
+            "method", expected="a time-invariant plant (the reduced tests of qigraph.classes "
+            "are stated with Delta_g = Struct(C A^g B), which a time-varying plant does not "
+            "have)", found="a time-varying plant; use method 'theorem', 'product' or 'auto'")
     if test is None:
         raise InvalidInputError(
             "method", expected="a structure of a class with a reduced test ("
@@ -594,9 +605,10 @@ class Inequality:
     g: int
     j: int
     holds: bool
+    time_varying: bool = False  # written with Delta_{h,l}, l = h - g - 1
 
     def __str__(self) -> str:
-        return inequality_text(self.k, self.h, self.g, self.j)
+        return inequality_text(self.k, self.h, self.g, self.j, time_varying=self.time_varying)
 
 
 def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
@@ -615,10 +627,11 @@ def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
     require_compatible(plant, structure)
     N = structure.horizon
     deltas = plant.markov_patterns(max(N - 1, 0), arithmetic=arithmetic, rtol=rtol)
-    B = structure.blocks()
+    B, tv = structure.blocks(), deltas.time_varying
     return [
-        Inequality(k, h, g, j, binary.leq(binary.chain(B[k, h], deltas[g], B[h - g - 1, j]),
-                                          B[k, j]))
+        Inequality(k, h, g, j, binary.leq(binary.chain(B[k, h], deltas.block(h, h - g - 1),
+                                                       B[h - g - 1, j]), B[k, j]),
+                   time_varying=tv)
         for k in range(1, N) for j in range(k) for h in range(j + 1, k + 1)
         for g in range(h - j)
     ]

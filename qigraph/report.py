@@ -21,15 +21,19 @@ def plural(count: int, one: str, many: str) -> str:
     return f"{count} {one if count == 1 else many}"
 
 
-def inequality_text(k: int, h: int, g: int, j: int) -> str:
-    """Theorem 1's inequality for ``(k, h, g, j)`` in the paper's notation.
+def inequality_text(k: int, h: int, g: int, j: int, *, time_varying: bool = False) -> str:
+    """Theorem 1's inequality for ``(k, h, g, j)`` in the paper's notation; for a
+    time-varying plant with :math:`\\Delta_{h,l}`, :math:`l = h - g - 1`.
 
     Examples
     --------
     >>> inequality_text(2, 2, 1, 0)
     'S_{2,2} Delta_1 S_{0,0} <= S_{2,0}'
+    >>> inequality_text(2, 2, 1, 0, time_varying=True)
+    'S_{2,2} Delta_{2,0} S_{0,0} <= S_{2,0}'
     """
-    return f"S_{{{k},{h}}} Delta_{g} S_{{{h - g - 1},{j}}} <= S_{{{k},{j}}}"
+    delta = f"Delta_{{{h},{h - g - 1}}}" if time_varying else f"Delta_{g}"
+    return f"S_{{{k},{h}}} {delta} S_{{{h - g - 1},{j}}} <= S_{{{k},{j}}}"
 
 
 @dataclass(frozen=True, order=True)
@@ -77,12 +81,25 @@ class Violation:
         """The JSON object of DESIGN.md: keys k, h, g, j, a, c, d, b."""
         return {name: getattr(self, name) for name in "khgjacdb"}
 
-    def describe(self) -> str:
-        """The signaling chain in words (the paper's interpretation of Theorem 1)."""
+    def pattern(self, *, time_varying: bool = False) -> str:
+        """The name of the plant's pattern in the chain: ``Delta_g``, or ``Delta_{h,l}``
+        for a time-varying plant."""
+        return f"Delta_{{{self.h},{self.l}}}" if time_varying else f"Delta_{self.g}"
+
+    def describe(self, *, time_varying: bool = False) -> str:
+        """The signaling chain in words (the paper's interpretation of Theorem 1); the
+        plant's pattern is :math:`\\Delta_{h,l}` for a ``time_varying`` plant.
+
+        Examples
+        --------
+        >>> v = Violation(k=2, h=2, g=0, j=0, a=0, c=1, d=0, b=2)
+        >>> v.pattern(), v.pattern(time_varying=True)
+        ('Delta_0', 'Delta_{2,1}')
+        """
         return (
             f"input {self.a} at time {self.k} knows output {self.c} at time {self.h}; "
             f"that output is moved by input {self.d} at time {self.l} "
-            f"(Delta_{self.g}[{self.c}, {self.d}] = 1); "
+            f"({self.pattern(time_varying=time_varying)}[{self.c}, {self.d}] = 1); "
             f"input {self.d} at time {self.l} knew output {self.b} at time {self.j}; "
             f"but input {self.a} at time {self.k} does not know output {self.b} at time {self.j}."
         )

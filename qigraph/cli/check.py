@@ -11,7 +11,7 @@ import sys
 
 from ..errors import InvalidInputError
 from ..rational import show
-from ..report import plural
+from ..report import inequality_text, plural
 from . import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -170,10 +170,12 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
                      " of S"
                      + (f"; the first {len(shown)}:" if len(shown) < report.violated_entries
                         else ":"))
+        tv = getattr(problem.plant, "time_varying", False)
         for v in shown:
-            lines.append(f"    {v.inequality} fails at S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
+            lines.append(f"    {inequality_text(v.k, v.h, v.g, v.j, time_varying=tv)} fails at "
+                         f"S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
                          "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
-            lines.append(f"      {v.describe()}")
+            lines.append(f"      {v.describe(time_varying=tv)}")
     return "\n".join(lines)
 
 
