@@ -12,7 +12,12 @@ numpy, no python-flint and nothing of qigraph.binary, qigraph.qi or the plant's 
   :math:`C_{int} A_{int}^g B_{int}` (each of :math:`A, B, C` times the lcm of its
   denominators, so :math:`C A^g B = C_{int} A_{int}^g B_{int} / (c\,a^g b)` with the same
   zeros), propagated one step at a time, :math:`X \leftarrow A_{int} X`, over the
-  nonzero entries of each row of :math:`A_{int}` and :math:`C_{int}` only;
+  nonzero entries of each row of :math:`A_{int}` and :math:`C_{int}` only; for a
+  time-varying plant (lists of matrices, one per time) the blocks
+  :math:`C_h A_{h-1} \cdots A_{l+1} B_l` the same way, one column :math:`l` at a time, each
+  time's matrix over its own lcm (:class:`_TimeVaryingMarkov`), and the rows of
+  :math:`\mathrm{Struct}(\mathbf{CB})` as ORs of the blocks :math:`\Delta_{h,l}` shifted
+  into place;
 * the QI test of Definition 2, :math:`\mathrm{Struct}(\mathbf S\,\mathbf{CB}\,\mathbf S)
   \le \mathbf S`, as two boolean products of Python integer bit masks (see
   :func:`_bool_product`): :math:`\mathbf T = \mathrm{Struct}(\mathbf{CB})\,\mathbf S`, whose
@@ -611,6 +616,56 @@ class _Markov:
         return Fraction(x, self.c * self.a ** g * self.b)
 
 
+class _TimeVaryingMarkov:
+    r"""The blocks :math:`C_h A_{h-1} \cdots A_{l+1} B_l` of a time-varying plant, exactly:
+    column :math:`l` at a time, :math:`X \leftarrow A_{t,int} X` from :math:`B_{l,int}`, each
+    matrix an integer matrix over the lcm of its denominators (kept apart, per time)."""
+
+    def __init__(self, A: list, B: list, C: list, *, m: int):
+        self.N, self.m = len(A), m
+        self.A = [(_sparse_rows(M), s) for M, s in map(_integer_matrix, A)]
+        self.B = [_integer_matrix(M) for M in B]
+        self.C = [(_sparse_rows(M), s) for M, s in map(_integer_matrix, C)]
+        self._columns: dict[int, list] = {}  # l -> [(C_int ... B_int, scale) for h > l]
+        self._masks: dict[tuple[int, int], list[int]] = {}
+
+    def _column(self, l: int) -> list:  # noqa: E741
+        if l not in self._columns:
+            X, scale = self.B[l]
+            out = []
+            for h in range(l + 1, self.N):
+                rows, c = self.C[h]
+                out.append((_combine(rows, X, self.m), scale * c))
+                if h + 1 < self.N:
+                    rows, a = self.A[h]
+                    X, scale = _combine(rows, X, self.m), scale * a
+            self._columns[l] = out
+        return self._columns[l]
+
+    def row(self, h: int, l: int, c: int) -> list[Fraction]:  # noqa: E741
+        """Row ``c`` of block :math:`(h, l)`, :math:`l < h`, exactly (zero for h = N)."""
+        if h >= self.N:
+            return [Fraction(0)] * self.m
+        M, scale = self._column(l)[h - l - 1]
+        return [Fraction(x, scale) for x in M[c]]
+
+    def masks(self, h: int, l: int) -> list[int]:  # noqa: E741
+        r""":math:`\Delta_{h,l}` as one m-bit mask per output."""
+        if (h, l) not in self._masks:
+            if h >= self.N:
+                return [0] * len(self.C[0][0])
+            self._masks[h, l] = [_mask(row) for row in self._column(l)[h - l - 1][0]]
+        return self._masks[h, l]
+
+
+def _block_name(h: int, l: int) -> str:  # noqa: E741
+    """``C_h A_{h-1} ... A_{l+1} B_l`` written out for short products."""
+    middle = [f"A_{t}" for t in range(h - 1, l, -1)]
+    if len(middle) > 2:
+        middle = [middle[0], "...", middle[-1]]
+    return " ".join([f"C_{h}", *middle, f"B_{l}"])
+
+
 def _integer_matrix(rows: list[list]) -> tuple[list[list[int]], int]:
     """``rows`` times the lcm of their denominators, as ints, and that lcm."""
     rows = [[Fraction(x) for x in row] for row in rows]
@@ -747,8 +802,15 @@ class _Certificate:
         plant, structure = problem.plant, problem.structure
         self.N, self.m, self.p = structure.horizon, plant.m, plant.p
         self.qi = top["qi"]  # the QI test needs the patterns only, not the values
-        self.markov = _Markov(plant.A.tolist(), plant.B.tolist(), plant.C.tolist(), m=self.m,
-                              keep=not self.qi)
+        A, B, C = plant.A, plant.B, plant.C
+        self.varying = any(isinstance(M, tuple) for M in (A, B, C))  # lists, one per time
+        if self.varying:
+            A, B, C = ([X.tolist() for X in M] if isinstance(M, tuple) else [M.tolist()] * self.N
+                       for M in (A, B, C))
+            self.markov = _TimeVaryingMarkov(A, B, C, m=self.m)
+        else:
+            self.markov = _Markov(A.tolist(), B.tolist(), C.tolist(), m=self.m,
+                                  keep=not self.qi)
         self.rows, self.cols = self.m * (self.N + 1), self.p * (self.N + 1)
         self._stacked = structure.stacked()
         if tuple(self._stacked.shape) != (self.rows, self.cols):
@@ -776,26 +838,39 @@ class _Certificate:
         if not isinstance(patterns, list):
             raise InvalidInputError("markov_patterns", expected="an array of 0/1 matrices",
                                     found=type(patterns).__name__)
-        self.patterns = []
-        for g, M in enumerate(patterns):
-            key = f"markov_patterns[{g}]"
-            if not isinstance(M, list) or len(M) != self.p or any(
-                    not isinstance(row, list) or len(row) != self.m for row in M):
-                raise InvalidInputError(key, expected=f"a {self.p} x {self.m} 0/1 matrix "
-                                        "(outputs x inputs)", found=_show(M))
-            for c, row in enumerate(M):
-                if set(map(type, row)) <= {int} and row.count(0) + row.count(1) == self.m:
-                    continue  # the usual row: ints 0 and 1, checked at C speed
-                for d, x in enumerate(row):
-                    if isinstance(x, bool) or not isinstance(x, int) or x not in (0, 1):
-                        raise InvalidInputError(f"{key}[{c}][{d}]", expected="0 or 1",
-                                                found=_show(x))
-            self.patterns.append([_mask(row) for row in M])
+        if self.varying:  # row h - 1 holds Delta_{h,0} .. Delta_{h,h-1}
+            self.patterns = []
+            for t, row in enumerate(patterns):
+                if not isinstance(row, list) or len(row) != t + 1:
+                    raise InvalidInputError(
+                        f"markov_patterns[{t}]", expected=f"a list of {t + 1} 0/1 matrices "
+                        f"(Delta_{{{t + 1},l}} for l = 0..{t}, a time-varying plant)",
+                        found=_show(row))
+                self.patterns.append([self._pattern(M, f"markov_patterns[{t}][{l}]")
+                                      for l, M in enumerate(row)])  # noqa: E741
+        else:
+            self.patterns = [self._pattern(M, f"markov_patterns[{g}]")
+                             for g, M in enumerate(patterns)]
         inequalities = top["inequalities"]
         if isinstance(inequalities, bool) or not isinstance(inequalities, int):
             raise InvalidInputError("inequalities", expected="an integer",
                                     found=_show(inequalities))
         self.inequalities = inequalities
+
+    def _pattern(self, M, key: str) -> list[int]:
+        """A recorded 0/1 pattern, ``(p, m)``, as one m-bit mask per output."""
+        if not isinstance(M, list) or len(M) != self.p or any(
+                not isinstance(row, list) or len(row) != self.m for row in M):
+            raise InvalidInputError(key, expected=f"a {self.p} x {self.m} 0/1 matrix "
+                                    "(outputs x inputs)", found=_show(M))
+        for c, row in enumerate(M):
+            if set(map(type, row)) <= {int} and row.count(0) + row.count(1) == self.m:
+                continue  # the usual row: ints 0 and 1, checked at C speed
+            for d, x in enumerate(row):
+                if isinstance(x, bool) or not isinstance(x, int) or x not in (0, 1):
+                    raise InvalidInputError(f"{key}[{c}][{d}]", expected="0 or 1",
+                                            found=_show(x))
+        return [_mask(row) for row in M]
 
     def _read_not_qi(self, top: dict) -> None:
         for name in ("markov_patterns", "inequalities"):
@@ -860,6 +935,10 @@ class _Certificate:
     def cb_row(self, i: int) -> dict[int, Fraction]:
         r"""Row :math:`i` of :math:`\mathbf{CB}`, nonzero entries only, as Fractions
         (block :math:`(h, l)` is :math:`C A^{h-l-1} B` for :math:`l < h`)."""
+        if i not in self._cb_rows and self.varying:
+            (h, c), m = divmod(i, self.p), self.m
+            self._cb_rows[i] = {l * m + d: x for l in range(min(h, self.N))  # noqa: E741
+                                for d, x in enumerate(self.markov.row(h, l, c)) if x}
         if i not in self._cb_rows:
             (h, c), m, markov = divmod(i, self.p), self.m, self.markov
             markov.extend(h)
@@ -933,13 +1012,18 @@ class _Certificate:
              "Theorem 1", f"the violation (k, h, g, j) = {(k, h, g, j)} is outside the ranges "
              f"of Theorem 1 for horizon {N} (1 <= k <= N-1, 0 <= j <= k-1, j+1 <= h <= k, "
              "0 <= g <= h-j-1)")
-        self.markov.extend(g + 1)
-        x = self.markov.value(g, c, d)
+        if self.varying:
+            x = self.markov.row(h, l, c)[d] if 0 <= l < h < N else Fraction(0)
+            product, pattern = f"({_block_name(h, l)})", f"Delta_{{{h},{l}}}"
+        else:
+            self.markov.extend(g + 1)
+            x = self.markov.value(g, c, d)
+            product, pattern = f"(C A^{g} B)", f"Delta_{g}"
         need((k * m + a) in range(self.rows) and self.in_s(k * m + a, h * p + c),
              f"S_{{{k},{h}}}[{a}, {c}] = 1",
              f"the violation claims S_{{{k},{h}}}[{a}, {c}] = 1, but it is 0")
-        need(x != 0, f"(C A^{g} B)[{c}, {d}] = {_show_number(x)} is nonzero",
-             f"the violation claims Delta_{g}[{c}, {d}] = 1, but (C A^{g} B)[{c}, {d}] = 0")
+        need(x != 0, f"{product}[{c}, {d}] = {_show_number(x)} is nonzero",
+             f"the violation claims {pattern}[{c}, {d}] = 1, but {product}[{c}, {d}] = 0")
         need(self.in_s(l * m + d, j * p + b), f"S_{{{l},{j}}}[{d}, {b}] = 1",
              f"the violation claims S_{{{l},{j}}}[{d}, {b}] = 1, but it is 0")
         need(not self.in_s(k * m + a, j * p + b), f"S_{{{k},{j}}}[{a}, {b}] = 0",
@@ -990,7 +1074,9 @@ class _Certificate:
         checks.append(f"{name} = {_show_number(x)} at {entry}, nonzero")
 
     def _run_qi(self, checks: list[str]) -> str:
-        N, m, p = self.N, self.m, self.p
+        N = self.N
+        if self.varying:
+            return self._run_qi_varying(checks)
         if len(self.patterns) != max(N - 1, 0):
             raise _Failed(f"{len(self.patterns)} Markov patterns recorded, expected "
                           f"Delta_0..Delta_{N - 2} ({max(N - 1, 0)}) for horizon {N}")
@@ -1012,18 +1098,60 @@ class _Certificate:
             raise _Failed(f"{_show_number(self.inequalities)} inequalities recorded, but "
                           f"Theorem 1 has {count} for horizon {N}")
         checks.append(f"Theorem 1 has {count} block inequalities for horizon {N}, as recorded")
-        # Definition 2 on single-entry matrices: S(r,i) CB(i,l) S(l,s) = 1 => S(r,s) = 1,
-        # i.e. Struct(S CB S) <= S, as S (Struct(CB) S) with T = Struct(CB) S.
-        masks = _row_masks(self._stacked)
-        used = reduce(or_, masks, 0).bit_length()  # rows of T that S can select
-        blocks = -(-used // p)  # block rows h of CB needed
+        return self._definition2(checks, self._toeplitz_rows)
+
+    def _toeplitz_rows(self, blocks: int) -> list[int]:
+        m, p, markov = self.m, self.p, self.markov
         markov.extend(blocks - 1)  # Delta_g for g < h <= blocks - 1
         cb_rows, row = [], [0] * p
         for h in range(blocks):  # row (h, c) of Struct(CB): blocks (h, l) = Delta_{h-l-1}
             if h:
                 row = [(x << m) | y for x, y in zip(row, markov.patterns[h - 1], strict=True)]
             cb_rows += row
-        T = _bool_product(cb_rows, masks)
+        return cb_rows
+
+    def _run_qi_varying(self, checks: list[str]) -> str:
+        N, markov = self.N, self.markov
+        if len(self.patterns) != max(N - 1, 0):
+            raise _Failed(f"{len(self.patterns)} rows of Markov patterns recorded, expected "
+                          f"{max(N - 1, 0)} (h = 1..{N - 1}) for horizon {N}")
+        for h, recorded in enumerate(self.patterns, start=1):
+            for l, claimed in enumerate(recorded):  # noqa: E741
+                computed = markov.masks(h, l)
+                for c, (x, y) in enumerate(zip(claimed, computed, strict=True)):
+                    if x != y:
+                        d = _lowest(x ^ y)
+                        raise _Failed(f"recorded Delta_{{{h},{l}}}[{c}, {d}] = {x >> d & 1}, "
+                                      f"but ({_block_name(h, l)})[{c}, {d}] = "
+                                      f"{_show_number(markov.row(h, l, c)[d])}")
+        checks.append(f"the {N * (N - 1) // 2} recorded Markov patterns equal "
+                      "Struct(C_h A_{h-1} ... A_{l+1} B_l), recomputed exactly")
+        count = (N - 1) * N * (N + 1) * (N + 2) // 24
+        if self.inequalities != count:
+            raise _Failed(f"{_show_number(self.inequalities)} inequalities recorded, but "
+                          f"Theorem 1 has {count} for horizon {N}")
+        checks.append(f"Theorem 1 has {count} block inequalities for horizon {N}, as recorded")
+        return self._definition2(checks, self._varying_rows)
+
+    def _varying_rows(self, blocks: int) -> list[int]:
+        m, p, markov = self.m, self.p, self.markov
+        cb_rows = []
+        for h in range(blocks):  # row (h, c) of Struct(CB): the OR of Delta_{h,l} << l m
+            row = [0] * p
+            for l in range(min(h, self.N)):  # noqa: E741
+                for c, mask in enumerate(markov.masks(h, l)):
+                    row[c] |= mask << (l * m)
+            cb_rows += row
+        return cb_rows
+
+    def _definition2(self, checks: list[str], cb_rows) -> str:
+        p = self.p
+        # Definition 2 on single-entry matrices: S(r,i) CB(i,l) S(l,s) = 1 => S(r,s) = 1,
+        # i.e. Struct(S CB S) <= S, as S (Struct(CB) S) with T = Struct(CB) S.
+        masks = _row_masks(self._stacked)
+        used = reduce(or_, masks, 0).bit_length()  # rows of T that S can select
+        blocks = -(-used // p)  # block rows h of CB needed
+        T = _bool_product(cb_rows(blocks), masks)
         for r, (reach, mask) in enumerate(zip(_bool_product(masks, T), masks, strict=True)):
             extra = reach & ~mask
             if extra:
