@@ -19,7 +19,9 @@ product is a linear combination of these; necessity: take :math:`\mathbf L = E_{
 
 Indices follow DESIGN.md: stacked row :math:`r = k m + a`, stacked column
 :math:`c = j p + b`; block :math:`(h, l)` of :math:`\mathbf{CB}` is
-:math:`C A^{h-l-1} B` for :math:`l < h \le N`, zero otherwise.
+:math:`C A^{h-l-1} B` for :math:`l < h \le N`, zero otherwise; for a time-varying plant
+(its matrices tuples, one per time) :math:`C_h A_{h-1} \cdots A_{l+1} B_l`
+(:func:`block_parameter`).
 
 Examples
 --------
@@ -44,6 +46,8 @@ __all__ = [
     "markov_parameters",
     "markov_patterns",
     "stacked_cb",
+    "block_parameter",
+    "time_varying",
     "stacked_s",
     "violated_entries",
     "is_qi",
@@ -94,14 +98,41 @@ def markov_patterns(plant, count: int) -> list[np.ndarray]:
             for M in markov_parameters(plant, count)]
 
 
+def _at(M, k: int) -> Matrix:
+    """A plant matrix at time ``k``: a tuple of matrices (list-valued) or one matrix."""
+    return _rows(M[k] if isinstance(M, tuple) else M)
+
+
+def time_varying(plant) -> bool:
+    """Whether some matrix of the plant is a list, one per time."""
+    return any(isinstance(getattr(plant, key), tuple) for key in "ABC")
+
+
+def block_parameter(plant, h: int, l: int) -> Matrix:  # noqa: E741
+    r"""Block :math:`(h, l)` of a time-varying plant's :math:`\mathbf{CB}`, exactly:
+    :math:`C_h A_{h-1} \cdots A_{l+1} B_l`, the state :math:`x_h` that :math:`u_l` moves
+    (:math:`x_{l+1} = B_l u_l`, then :math:`x_{t+1} = A_t x_t`), read by :math:`C_h`."""
+    X = _at(plant.B, l)
+    for t in range(l + 1, h):
+        X = matmul(_at(plant.A, t), X)
+    return matmul(_at(plant.C, h), X)
+
+
 def stacked_cb(plant, horizon: int) -> Matrix:
-    r"""The stacked :math:`\mathbf{CB}`, ``p(N+1) x m(N+1)``, exactly."""
+    r"""The stacked :math:`\mathbf{CB}`, ``p(N+1) x m(N+1)``, exactly.  For a time-varying
+    plant block :math:`(h, l)` is :func:`block_parameter` for :math:`h \le N-1` and zero
+    for :math:`h = N` (there is no :math:`C_N`)."""
     N, m, p = horizon, plant.m, plant.p
-    markov = markov_parameters(plant, N)
+    varying = time_varying(plant)
+    markov = None if varying else markov_parameters(plant, N)
+    zero = [[Fraction(0)] * m for _ in range(p)]
     out = [[Fraction(0)] * (m * (N + 1)) for _ in range(p * (N + 1))]
     for h in range(N + 1):
         for l in range(h):  # noqa: E741 - the paper's l
-            block = markov[h - l - 1]
+            if varying:
+                block = block_parameter(plant, h, l) if h < N else zero
+            else:
+                block = markov[h - l - 1]
             for c in range(p):
                 for d in range(m):
                     out[h * p + c][l * m + d] = block[c][d]

@@ -162,14 +162,16 @@ def _build(plant, control, N: int, *, exact: bool) -> dict[str, np.ndarray]:
     Us[N * s:, N * n:] = R
     # F = U B + V, G = U E_D, P = C E_D + H, CB, block by block.
     F, G, P = Vs.copy(), zeros(N * s + r, nw * (N + 1)), out["H"].copy()
-    CB = zeros(p * (N + 1), m * (N + 1))
+    # CB exactly from the plant's cache (the one exact source of Markov parameters)
+    CB = plant.stacked_cb(N) if exact else zeros(p * (N + 1), m * (N + 1))
     UAB, UAD = [U.dot(X) for X in AB], [U.dot(X) for X in AD]
     RAB, RAD = [R.dot(X) for X in AB], [R.dot(X) for X in AD]
     CAB, CAD = [C.dot(X) for X in AB], [C.dot(X) for X in AD]
     for k in range(1, N + 1):
         for j in range(k):
             g = k - j - 1
-            CB[k * p:(k + 1) * p, j * m:(j + 1) * m] = CAB[g]
+            if not exact:
+                CB[k * p:(k + 1) * p, j * m:(j + 1) * m] = CAB[g]
             P[k * p:(k + 1) * p, j * nw:(j + 1) * nw] += CAD[g]
             if k < N:
                 F[k * s:(k + 1) * s, j * m:(j + 1) * m] += UAB[g]
