@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
@@ -18,7 +17,6 @@ from qigraph.io import dumps, loads
 from qigraph.qi import decide
 
 from . import definition
-
 from .strategies import examples, structures
 
 METHODS = ("theorem", "product", "elementwise", "graph")
