@@ -236,6 +236,10 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
     """
     from .qi import check_patterns
 
+    if isinstance(plant, Plant) and plant.time_varying:
+        raise InvalidInputError(
+            "method", expected="a time-invariant plant for method 'symbolic' (its generic "
+            "patterns are Delta_g of polynomial A, B, C)", found="a time-varying plant")
     if isinstance(plant, Plant):
         plant = SymbolicPlant(plant.A.tolist(), plant.B.tolist(), plant.C.tolist())
     if not isinstance(plant, SymbolicPlant):

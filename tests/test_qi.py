@@ -29,8 +29,14 @@ def bool_chain(*Xs):
     return out.astype(bool)
 
 
-def methods_for(structure):
-    return [m for m in ALL_METHODS if m != "corollary" or structure.kind in REDUCED_TESTS]
+def methods_for(structure, plant=None):
+    """The methods that take the case: corollary only for a class with a reduced test and
+    a time-invariant plant; symbolic only for a time-invariant plant (both refuse
+    time-varying ones)."""
+    varying = getattr(plant, "time_varying", False)
+    reduced = structure.kind in REDUCED_TESTS and not varying
+    return [m for m in ALL_METHODS
+            if (m != "corollary" or reduced) and (m != "symbolic" or not varying)]
 
 
 # -- the paper's Example 1 -----------------------------------------------------------------
@@ -129,6 +135,7 @@ EXAMPLE_VERDICTS = [
     ("synthesis-chain.toml", True, True),
     ("synthesis-not-qi.toml", False, False),
     ("synthesis-expected-cost.toml", False, False),
+    ("time-varying.toml", True, True),
 ]
 """Every bundled example with its verdict in exact and in structural arithmetic."""
 
@@ -138,7 +145,7 @@ def test_examples_verdicts(name, exact, structural):
     path = ROOT / "examples" / name
     problem = qg.load(path)
     assert definition.is_qi(problem.plant, problem.structure) == exact
-    for method in methods_for(problem.structure):
+    for method in methods_for(problem.structure, problem.plant):
         assert qg.check(problem.plant, problem.structure, method=method).qi == exact, method
     report = qg.check(problem.plant, problem.structure, arithmetic="structural")
     assert report.qi == structural and report.arithmetic == "structural"
