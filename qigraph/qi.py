@@ -50,6 +50,7 @@ import numpy as np
 from . import binary
 from .classes import REDUCED_TESTS, EntryViolations
 from .errors import InvalidInputError
+from .markov import as_patterns
 from .methods import METHODS, Method, Outcome, get_method, register_method
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
 from .rational import show
@@ -147,7 +148,7 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         plant = as_plant(plant)
         require_compatible(plant, structure)
     if spec is None:
-        spec = _auto(structure)
+        spec = _auto(plant, structure)
     deltas = None if spec.patterns is None else plant.markov_patterns(
         spec.patterns(structure.horizon, plant.n), arithmetic=arithmetic, rtol=rtol)
     out = spec.run(plant, structure, deltas, limit=max_violations, **options)
@@ -158,9 +159,11 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         tolerance=float(rtol) if arithmetic == "numeric" else None, **out.details)
 
 
-def _auto(structure: InformationStructure) -> Method:
-    """``auto``: the class's reduced test when it has one, else the product test."""
-    return METHODS["corollary" if structure.kind in REDUCED_TESTS else "product"]
+def _auto(plant: Plant, structure: InformationStructure) -> Method:
+    r"""``auto``: the class's reduced test when it has one (and the plant is time-invariant:
+    the reduced tests read :math:`\Delta_g`), else the product test."""
+    reduced = structure.kind in REDUCED_TESTS and not plant.time_varying
+    return METHODS["corollary" if reduced else "product"]
 
 
 def deciding_methods() -> tuple[str, ...]:
@@ -217,7 +220,7 @@ def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto
         raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
                                 found=show(arithmetic))
     require_compatible(plant, structure)
-    spec = _auto(structure) if method == "auto" else METHODS[method]
+    spec = _auto(plant, structure) if method == "auto" else METHODS[method]
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
     return not spec.run(plant, structure, deltas, limit=0).violated
@@ -318,6 +321,7 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
              limit: int | None) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S, B = structure.stacked(), structure.blocks()
+    deltas = as_patterns(deltas)
     count, violated, parts = 0, 0, []
     for k in range(1, N):
         # done[a, j p + b]: entry (k, j, a, b) has its witness, from the first (h, g) in
@@ -328,7 +332,8 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
             for g in range(h):
                 l = h - g - 1  # noqa: E741 - the paper's h - g - 1; j runs over 0..l
                 count += l + 1
-                T = binary.product(S_kh, deltas[g])
+                D = deltas.block(h, l)
+                T = binary.product(S_kh, D)
                 if not T.any():
                     continue
                 S_l = S[l * m:(l + 1) * m, :(l + 1) * p]
@@ -343,7 +348,7 @@ def _theorem(plant: Plant, structure: InformationStructure, deltas, *,
                 # T[a, d] S_{l,j}[d, b], then the first c with S_{k,h}[a, c] Delta_g[c, d].
                 a, col = np.nonzero(new)
                 d = np.argmax(T[a] & S_l[:, col].T, axis=1)
-                c = np.argmax(S_kh[a] & deltas[g][:, d].T, axis=1)
+                c = np.argmax(S_kh[a] & D[:, d].T, axis=1)
                 j, b = np.divmod(col, p)
                 parts.append(_table(np.full_like(a, k), np.full_like(a, h), np.full_like(a, g),
                                     j, a, c, d, b))
@@ -375,9 +380,9 @@ def _product_table(structure: InformationStructure, deltas, *, limit: int | None
     # Only the causal parts take part, packed: phi = bold Delta bold S, block rows
     # h = 1..N-1 over inner blocks l = 0..N-2, with a zero block row h = 0 in front;
     # Phi = bold S phi, block rows k = 1..N-1 over inner blocks h = 0..N-1; then
-    # Phi <= S on those rows.  Every operand is a prefix of the packed S's columns.
-    # phi has a zero block row in front and one behind, so that the operands are row
-    # ranges of S with all its columns (views, no copies): block column N of S is zero.
+    # Phi <= S on those rows.  phi also has a zero block row behind, so that every
+    # operand is a row range of the packed S with all its columns (a view, no copy):
+    # block column N of S is zero.
     Delta = _packed_delta(deltas, N=N, m=m, p=p)
     inner = S.row_range(0, (N - 1) * m)
     words = np.zeros(((N + 1) * p, S.words.shape[1]), np.uint64)
@@ -502,6 +507,10 @@ def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
     r"""Block rows :math:`h = 1..N-1`, block columns :math:`l = 0..N-2` of bold
     :math:`\boldsymbol\Delta` (block :math:`\Delta_{h-l-1}` for :math:`l < h`), packed
     one block row at a time."""
+    deltas = as_patterns(deltas)
+    if deltas.time_varying:  # no Toeplitz structure: the blocks Delta_{h,l} as they are
+        Delta = deltas.stacked(N, outputs=p, inputs=m)[p:, :(N - 1) * m]
+        return binary.Packed(binary.pack(Delta), (N - 1) * m)
     # strip block q is Delta_{N-2-q} for q <= N-2, zero after: block row h is the window
     # of blocks N-1-h .. 2N-3-h.
     strip = np.zeros((p, (2 * N - 2) * m), dtype=bool)
@@ -517,10 +526,7 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
     ST = np.ascontiguousarray(S.T)
-    Delta = np.zeros((p * (N + 1), m * (N + 1)), dtype=bool)  # bold Delta, blocks (h, l)
-    for h in range(1, N + 1):
-        for l in range(h):  # noqa: E741
-            Delta[h * p:(h + 1) * p, l * m:(l + 1) * m] = deltas[h - l - 1]
+    Delta = as_patterns(deltas).stacked(N + 1, outputs=p, inputs=m)  # bold Delta
     count, parts = 0, []
     done = np.zeros(S.shape, dtype=bool)  # entries with a witness: the first (i, jj)
     for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
@@ -555,6 +561,11 @@ def _graph(plant: Plant, structure: InformationStructure, deltas, *,
 def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
                limit: int | None) -> Outcome:
     test = REDUCED_TESTS.get(structure.kind)
+    if as_patterns(deltas).time_varying:
+        raise InvalidInputError(
+            "method", expected="a time-invariant plant (the reduced tests of qigraph.classes "
+            "are stated with Delta_g = Struct(C A^g B), which a time-varying plant does not "
+            "have)", found="a time-varying plant; use method 'theorem', 'product' or 'auto'")
     if test is None:
         raise InvalidInputError(
             "method", expected="a structure of a class with a reduced test ("
@@ -607,9 +618,10 @@ class Inequality:
     g: int
     j: int
     holds: bool
+    time_varying: bool = False  # written with Delta_{h,l}, l = h - g - 1
 
     def __str__(self) -> str:
-        return inequality_text(self.k, self.h, self.g, self.j)
+        return inequality_text(self.k, self.h, self.g, self.j, time_varying=self.time_varying)
 
 
 def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
@@ -628,10 +640,11 @@ def theorem_inequalities(plant: Plant, structure: InformationStructure, *,
     require_compatible(plant, structure)
     N = structure.horizon
     deltas = plant.markov_patterns(max(N - 1, 0), arithmetic=arithmetic, rtol=rtol)
-    B = structure.blocks()
+    B, tv = structure.blocks(), deltas.time_varying
     return [
-        Inequality(k, h, g, j, binary.leq(binary.chain(B[k, h], deltas[g], B[h - g - 1, j]),
-                                          B[k, j]))
+        Inequality(k, h, g, j, binary.leq(binary.chain(B[k, h], deltas.block(h, h - g - 1),
+                                                       B[h - g - 1, j]), B[k, j]),
+                   time_varying=tv)
         for k in range(1, N) for j in range(k) for h in range(j + 1, k + 1)
         for g in range(h - j)
     ]

@@ -236,6 +236,10 @@ def analyze(plant: SymbolicPlant | Plant, structure: InformationStructure, *,
     >>> report.qi, [c.describe() for c in report.conditions]
     (False, ['a = 0: C A^1 B[1, 0] vanishes; the structure becomes QI'])
     """
+    if isinstance(plant, Plant) and plant.time_varying:
+        raise InvalidInputError(
+            "method", expected="a time-invariant plant for method 'symbolic' (its generic "
+            "patterns are Delta_g of polynomial A, B, C)", found="a time-varying plant")
     if isinstance(plant, Plant):
         plant = SymbolicPlant(plant.A.tolist(), plant.B.tolist(), plant.C.tolist())
     if not isinstance(plant, SymbolicPlant):
