@@ -29,6 +29,7 @@ from .plant import ARITHMETICS, NUMERIC_RTOL, Plant
 from .qi import METHODS, Inequality, check, theorem_inequalities
 from .report import QIReport, Violation
 from .structure import InformationStructure
+from .sweep import sweep
 from .symbolic import SymbolicPlant
 from .synthesis import Control, Disturbance, NotQIError, Synthesis, solve
 from .verifier import VerifyResult, verify
@@ -67,6 +68,7 @@ __all__ = [
     "sensing",
     "sensing_communication",
     "solve",
+    "sweep",
     "theorem_inequalities",
     "time_expanded_graph",
     "time_varying_delays",

@@ -29,7 +29,8 @@ from .plant import Plant, as_plant, require_compatible
 from .rational import FloatText, show
 from .structure import InformationStructure
 
-__all__ = ["Problem", "load", "loads", "dump", "dumps", "format_of", "toml_loads"]
+__all__ = ["Problem", "load", "loads", "load_sections", "dump", "dumps", "format_of",
+           "toml_loads"]
 
 STRUCTURE_TYPES = {
     "blocks": ("blocks",),
@@ -128,6 +129,28 @@ def loads(text: str, *, format: str = "toml", source: str | None = None) -> Prob
         return _problem(tree)
     except InvalidInputError as exc:
         raise exc.within(source=source) from None
+
+
+def load_sections(path: str | Path, *, sections: tuple[str, ...]) -> tuple[Problem, dict]:
+    """Read a problem file that may also hold the top-level tables ``sections`` (such as
+    ``[sweep]`` for ``qigraph sweep``): the problem, and those tables as found (a
+    section that is absent is not in the dict).  Every other key is read as by
+    :func:`load`.
+
+    Examples
+    --------
+    >>> problem, extra = load_sections("examples/platoon-sweep.toml", sections=("sweep",))
+    >>> problem.structure.kind, sorted(extra["sweep"])
+    ('delays', ['cost', 'links', 'options'])
+    """
+    path = Path(path)
+    text = read_text(path)
+    try:
+        tree = _parse(text, format="json" if path.suffix.lower() == ".json" else "toml")
+        extra = {name: tree.pop(name) for name in sections if name in tree}
+        return _problem(tree), extra
+    except InvalidInputError as exc:
+        raise exc.within(source=str(path)) from None
 
 
 def dump(problem: Problem, path: str | Path) -> None:

@@ -23,6 +23,8 @@ from pathlib import Path
 from .errors import InvalidInputError
 
 __all__ = ["MAX_INPUT_BYTES", "MAX_HORIZON", "MAX_STACKED_ENTRIES", "MAX_SAMPLES",
+           "MAX_SWEEP_ARCHITECTURES", "MAX_SWEEP_LINES", "MAX_SWEEP_LISTED",
+           "SCHEDULER_TIMEOUT", "SWEEP_RESTARTS",
            "check_count", "check_horizon", "check_stacked", "read_bounded", "read_text"]
 
 MAX_INPUT_BYTES = 512 * 2 ** 20
@@ -44,6 +46,27 @@ r"""The most pairs :math:`\mathbf L, \mathbf L'` the ``sampling`` method draws: 
 already misses a structure that is not QI with probability at most :math:`2^{-31}`, and
 1,000 with at most :math:`2^{-31000}` (whose exact value, in the report, has 9,300
 digits)."""
+
+MAX_SWEEP_ARCHITECTURES = 2 ** 40
+r"""The most architectures of one sweep family (about :math:`1.1 \cdot 10^{12}`, a day and
+a half at ten million a second): indices stay far inside int64, and a family that
+would take years is refused when it is read, not after."""
+
+MAX_SWEEP_LINES = 10 ** 6
+"""The most architectures ``qigraph sweep --out X.jsonl`` writes, one JSON line each
+(about 150 bytes a line); larger sweeps write ``.npz``, one bool each."""
+
+MAX_SWEEP_LISTED = 1000
+"""The most architectures ``qigraph sweep --cheapest K`` lists."""
+
+SCHEDULER_TIMEOUT = 5.0
+"""Seconds ``qigraph sweep --scheduler ADDR`` waits for the Dask scheduler to answer
+before it gives up (exit 2, naming the address) instead of hanging."""
+
+SWEEP_RESTARTS = 2
+"""How many times a local sweep restarts its pool of worker processes after one dies
+(killed, out of memory), redoing only the unfinished chunks; one more death stops the
+sweep with an error that says how many chunks are saved."""
 
 _CHUNK = 1 << 20
 

@@ -30,7 +30,7 @@ EXIT_OK, EXIT_NO, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_BROKEN_PIPE = 128 + 13
 EXIT_INTERRUPTED = 128 + 2
 
-COMMANDS = ("check", "certify", "verify", "explain", "closure", "solve")
+COMMANDS = ("check", "certify", "verify", "explain", "closure", "solve", "sweep")
 """The submodules of :mod:`qigraph.cli`, one per command, in the order ``--help`` lists them.
 Each defines ``add_parser(subparsers)``, which registers the command and sets ``run``."""
 
