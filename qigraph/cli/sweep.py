@@ -119,7 +119,7 @@ def _sweep(args: argparse.Namespace) -> int:
                      f"{checkpoint}" + (f" ({_many(result.discarded, 'stale chunk')} of "
                                         "other inputs discarded)" if result.discarded else ""))
     if args.cheapest:
-        lines += cheapest_lines(family, result.qi, count=min(args.cheapest, MAX_SWEEP_LISTED))
+        lines += cheapest_lines(family, result.qi, count=args.cheapest)
     say("\n".join(lines), out=args.out)
     return EXIT_OK
 
@@ -133,6 +133,10 @@ def _read(args):
         raise InvalidInputError("--out", expected="a .npz or .jsonl file (or - for JSON lines "
                                 "on standard output)", found=repr(args.out), source=args.out)
     check_output(args.out, option="--out", inputs=[args.file])
+    if args.cheapest is not None and args.cheapest > MAX_SWEEP_LISTED:
+        raise InvalidInputError("--cheapest", expected=f"an integer <= {MAX_SWEEP_LISTED} "
+                                "(qigraph.limits.MAX_SWEEP_LISTED)", found=str(args.cheapest),
+                                source=args.file)
     problem, extra = load_sections(args.file, sections=("sweep",))
     if "sweep" not in extra:
         raise InvalidInputError("sweep", expected="a [sweep] section describing the family",

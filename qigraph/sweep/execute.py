@@ -13,7 +13,8 @@ pieces per worker are in flight at once, so memory stays bounded whatever :math:
 a count is never made of partial results.  A local worker process that dies (killed,
 out of memory) breaks its pool: the pool is started again and every piece that had not
 returned is decided again, at most :data:`qigraph.limits.SWEEP_RESTARTS` times; then
-:class:`SweepError` says how many chunks are saved.  On Dask the scheduler itself
+:class:`SweepError` says how many chunks are saved.  A worker process whose sweep is
+killed ends within a second or so (it watches its parent), rather than linger.  On Dask the scheduler itself
 moves the tasks of a lost worker to the others; a task that kills its workers
 repeatedly (Dask's ``allowed-failures``), or a cluster left with no worker for
 :data:`NO_WORKERS_TIMEOUT` seconds, stops the sweep with :class:`SweepError`.
@@ -273,7 +274,8 @@ def _pool(context: Context, pieces, *, on_result: Result, workers: int,
         "fork" in multiprocessing.get_all_start_methods() else "spawn"
     spawn = multiprocessing.get_context(method)
     while True:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=spawn)
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=spawn,
+                                   initializer=_watch_parent, initargs=(os.getpid(),))
         inflight: dict = {}
         broken = False
         try:
@@ -311,6 +313,17 @@ def _pool(context: Context, pieces, *, on_result: Result, workers: int,
                              f"{deaths} times, the pool was restarted "
                              f"{limits.SWEEP_RESTARTS} times (qigraph.limits.SWEEP_RESTARTS)"
                              f"{saved}")
+
+
+def _watch_parent(parent: int) -> None:
+    """In a worker process: end it when the sweep's process is gone (killed with
+    SIGKILL, say), rather than wait forever for pieces that will never come."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="qigraph-sweep-parent").start()
 
 
 def _dask_workers(client) -> int:
