@@ -280,14 +280,19 @@ def _pool(context: Context, pieces, *, on_result: Result, workers: int,
         broken = False
         try:
             while True:
-                while len(inflight) < 2 * workers:
+                while len(inflight) < 2 * workers and not broken:
                     item = redo.popleft() if redo else next(source, None)
                     if item is None:
                         break
-                    inflight[pool.submit(decide_piece, context, item[1])] = item
-                if not inflight:
+                    try:
+                        inflight[pool.submit(decide_piece, context, item[1])] = item
+                    except BrokenProcessPool:  # a worker died since the last wait
+                        redo.appendleft(item)
+                        broken = True
+                if not inflight and not broken:
                     return
-                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED) if inflight else \
+                    (set(), set())
                 for future in done:
                     item = inflight.pop(future)
                     exc = future.exception()
