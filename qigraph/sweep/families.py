@@ -484,10 +484,12 @@ class DelayFamily(Family):
                          optional=("output", "source", "cost"))
             links.append(Link(item["to"], item["delay"], item.get("output"),
                               item.get("source"), item.get("cost", default_link)))
+        m, p = _delay_matrix(base, key="base").shape
         return cls(base, options=options, links=links,
                    sensors=_array(tree.get("sensors", []), key="sensors"),
                    actuators=_array(tree.get("actuators", []), key="actuators"),
-                   sensor_cost=cost.get("sensor", 1), actuator_cost=cost.get("actuator", 1))
+                   sensor_cost=_costs(cost.get("sensor", 1), key="cost.sensor", size=p),
+                   actuator_cost=_costs(cost.get("actuator", 1), key="cost.actuator", size=m))
 
 
 @dataclass(frozen=True)
