@@ -139,7 +139,7 @@ def load_sections(path: str | Path, *, sections: tuple[str, ...]) -> tuple[Probl
 
     Examples
     --------
-    >>> problem, extra = load_sections("examples/platoon-sweep.toml", sections=("sweep",))
+    >>> problem, extra = load_sections("examples/sweeps/platoon.toml", sections=("sweep",))
     >>> problem.structure.kind, sorted(extra["sweep"])
     ('delays', ['cost', 'links', 'options'])
     """

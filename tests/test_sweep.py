@@ -40,7 +40,7 @@ from .strategies import examples, plants
 INF = math.inf
 execute_module = importlib.import_module("qigraph.sweep.execute")  # the package's
 # attribute ``execute`` is the function of that name
-EXAMPLE = "examples/platoon-sweep.toml"
+EXAMPLE = "examples/sweeps/platoon.toml"
 
 
 def example_family() -> tuple[qg.Problem, DelayFamily]:
