@@ -13,7 +13,8 @@ MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rationa
            "synthesis.stacked", "synthesis.disturbance", "synthesis.problem", "synthesis.maps",
            "synthesis.simulate", "synthesis.plot", "cli.solve",
            "certificates", "verifier", "nearest", "explain", "cli.certify", "cli.verify",
-           "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic"]
+           "cli.explain", "cli.closure", "strategies", "sampling", "testing", "symbolic",
+           "sweep", "sweep.families", "sweep.execute", "sweep.checkpoint", "cli.sweep"]
 
 
 @pytest.mark.parametrize("name", MODULES)

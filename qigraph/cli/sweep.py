@@ -42,7 +42,8 @@ from ..errors import InvalidInputError
 from ..limits import MAX_SWEEP_LINES, MAX_SWEEP_LISTED, SCHEDULER_TIMEOUT
 from . import EXIT_INTERNAL, EXIT_OK, add_arithmetic, positive, report_error, say
 
-__all__ = ["add_parser", "connect", "header", "jsonl_lines", "npz_bytes"]
+__all__ = ["add_parser", "cheapest_lines", "connect", "describe_choice", "header", "jsonl_lines",
+           "npz_bytes"]
 
 FORMATS = (".npz", ".jsonl")
 """The extensions of ``--out`` (``-`` writes JSON lines to standard output)."""

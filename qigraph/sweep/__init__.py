@@ -49,7 +49,7 @@ from .execute import (
 from .families import DelayArrays, DelayFamily, Family, Link, Options, Structures, as_family
 
 __all__ = ["FORMAT", "DelayArrays", "DelayFamily", "Link", "Options", "Structures",
-           "SweepError", "SweepRun", "run", "sweep"]
+           "SweepError", "SweepRun", "inputs_digest", "run", "sweep"]
 
 FORMAT = "qigraph-sweep/1"
 """The format of a sweep's results (``.npz`` and ``.jsonl``) and of its digest."""

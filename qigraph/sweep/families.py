@@ -80,7 +80,7 @@ from ..rational import as_fraction, format_rational, show
 from ..structure import InformationStructure
 
 __all__ = ["DelayArrays", "DelayFamily", "Family", "Link", "Options", "Structures",
-           "as_family", "delay_dtype"]
+           "as_family", "check_delay_array", "check_structure", "delay_dtype"]
 
 INF = math.inf
 
