@@ -14,10 +14,10 @@ a count is never made of partial results.  A local worker process that dies (kil
 out of memory) breaks its pool: the pool is started again and every piece that had not
 returned is decided again, at most :data:`qigraph.limits.SWEEP_RESTARTS` times; then
 :class:`SweepError` says how many chunks are saved.  A worker process whose sweep is
-killed ends within a second or so (it watches its parent), rather than linger.  On Dask the scheduler itself
-moves the tasks of a lost worker to the others; a task that kills its workers
-repeatedly (Dask's ``allowed-failures``), or a cluster left with no worker for
-:data:`NO_WORKERS_TIMEOUT` seconds, stops the sweep with :class:`SweepError`.
+killed ends within a second or so (it watches its parent) rather than linger.  On Dask
+the scheduler itself moves the tasks of a lost worker to the others; a task that kills
+its workers repeatedly (Dask's ``allowed-failures``), or a cluster left with no worker
+for :data:`NO_WORKERS_TIMEOUT` seconds, stops the sweep with :class:`SweepError`.
 """
 
 from __future__ import annotations
