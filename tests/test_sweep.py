@@ -534,3 +534,12 @@ def test_a_family_round_trips_through_its_sweep_table():
                                   base=family.base.tolist())
     assert again == family and len(again) == 1024
     assert Path(EXAMPLE).read_text().count("[[sweep.links]]") == len(family.links)
+
+
+def test_a_progress_bar_goes_to_standard_error_when_asked(capsys):
+    problem, family = example_family()
+    qi = qg.sweep(problem.plant, family, horizon=8, progress=True)
+    out, err = capsys.readouterr()
+    assert out == "" and "sweep: " in err and "/1024" in err and int(qi.sum()) == 538
+    qg.sweep(problem.plant, family, horizon=8)
+    assert capsys.readouterr() == ("", "")
