@@ -33,6 +33,7 @@ from .qi import Inequality, check, theorem_inequalities
 from .report import QIReport, Violation
 from .sampling import Witness
 from .structure import InformationStructure
+from .sweep import sweep
 from .symbolic import SymbolicPlant
 from .synthesis import Control, Disturbance, NotQIError, Synthesis, solve
 from .verifier import VerifyResult, verify
@@ -75,6 +76,7 @@ __all__ = [
     "sensing",
     "sensing_communication",
     "solve",
+    "sweep",
     "theorem_inequalities",
     "time_expanded_graph",
     "time_varying_delays",
