@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 __all__ = ["ProofResult", "SCRIPTS", "Tally", "main_for"]
 
 SCRIPTS = ("lemma_binary", "theorem1", "corollary1", "lemma_encoding", "corollary2",
-           "example1", "proposition1", "corollary_delays", "sparsity_invariance")
+           "example1", "proposition1", "corollary_delays", "sparsity_invariance", "robust_drops")
 """The proof scripts, in the paper's order, then the results qigraph adds: Corollaries D
-and E (the delay classes) and sparsity invariance (:mod:`qigraph.synthesis.invariance`)."""
+and E (the delay classes) sparsity invariance (:mod:`qigraph.synthesis.invariance`) and the reduction lemma of
+robust QI under lost packets (:mod:`qigraph.drops`)."""
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,8 @@ MAX_VIOLATIONS = 1000
 def check(plant: Plant, structure: InformationStructure, *, method: str = "auto",
           arithmetic: str = "exact", rtol: float = NUMERIC_RTOL,
           max_violations: int | None = MAX_VIOLATIONS, rng=None,
-          samples: int | None = None) -> QIReport:
+          samples: int | None = None, drops: int | str | None = None,
+          faults: int = 0) -> QIReport:
     r"""Decide whether Sparse(S) is QI with respect to :math:`\mathbf{CB}`.
 
     Parameters
@@ -89,6 +90,11 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     samples : int, optional
         ``sampling`` only: at most this many pairs are drawn
         (:data:`qigraph.sampling.DEFAULT_SAMPLES` by default).
+    drops : int, "max" or None
+        Also decide robust QI when at most this many receive events are lost
+        (:func:`qigraph.drops.robust_qi`), in ``report.robust``.
+    faults : int
+        With ``drops``: at most this many memory faults (unplanned forgets) too.
 
     Returns
     -------
@@ -142,6 +148,10 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
 
         _check_limit(max_violations)
         return analyze(plant, structure, max_violations=max_violations)
+    if drops is not None or faults:
+        return _with_drops(plant, structure, drops="max" if drops is None else drops,
+                           faults=faults, method=method, arithmetic=arithmetic, rtol=rtol,
+                           max_violations=max_violations, rng=rng, samples=samples)
     plant = as_plant(plant)
     require_compatible(plant, structure)
     _check_limit(max_violations)
@@ -211,6 +221,18 @@ def decide(plant: Plant, structure: InformationStructure, *, method: str = "auto
     deltas = plant.markov_patterns(spec.patterns(structure.horizon, plant.n),
                                    arithmetic=arithmetic, rtol=rtol)
     return not spec.run(plant, structure, deltas, limit=0)[1]
+
+
+def _with_drops(plant, structure, *, drops, faults, arithmetic, rtol, **options) -> QIReport:
+    """The nominal report with :func:`qigraph.drops.robust_qi` attached."""
+    from dataclasses import replace
+
+    from .drops import robust_qi
+
+    robust = robust_qi(plant, structure, drops=drops, faults=faults, arithmetic=arithmetic,
+                       rtol=rtol)
+    report = check(plant, structure, arithmetic=arithmetic, rtol=rtol, **options)
+    return replace(report, robust=robust)
 
 
 def _check_limit(max_violations) -> None:

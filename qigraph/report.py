@@ -127,6 +127,8 @@ class QIReport:
         ``sampling``: the counterexample :math:`\\mathbf L, \\mathbf L'`.
     conditions : tuple of qigraph.symbolic.Condition or None
         ``symbolic``: for each irreducible factor of a Markov entry, what vanishing does.
+    robust : qigraph.drops.RobustQI or None
+        ``check(..., drops=D)``: robust QI under lost receptions (and memory faults).
     """
 
     qi: bool
@@ -141,6 +143,7 @@ class QIReport:
     miss_probability: Fraction | None = None
     witness: object | None = None
     conditions: tuple | None = None
+    robust: object | None = None
 
     def to_dict(self) -> dict:
         """The JSON object of DESIGN.md (without the ``file`` key)."""
@@ -158,4 +161,6 @@ class QIReport:
             out["witness"] = self.witness.to_dict()
         if self.conditions is not None:
             out["conditions"] = [c.to_dict() for c in self.conditions]
+        if self.robust is not None:
+            out.update(self.robust.to_dict())
         return out

@@ -14,12 +14,13 @@ from .registry import Field, register_class
 
 __all__ = ["events"]
 
-NAMES = ("measure", "receive", "forget")
-"""The kinds of events, and the keys of an ``events`` table."""
+NAMES = ("measure", "receive", "forget", "reliable")
+"""The kinds of events, and the keys of an ``events`` table (``reliable``: receptions
+that are never lost, :mod:`qigraph.drops`)."""
 
 
-def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), forget=()
-           ) -> InformationStructure:
+def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), forget=(),
+           reliable=()) -> InformationStructure:
     r"""An arbitrary structure told as events: measuring, receiving and forgetting.
 
     Each controller remembers what it knew one step earlier, unless it forgets it:
@@ -36,6 +37,10 @@ def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), f
         Input :math:`a` receives :math:`y^b_j` at time :math:`k \ge j`.
     forget : sequence of (k, a, j, b)
         From time :math:`k` on, input :math:`a` no longer knows :math:`y^b_j`.
+    reliable : sequence of (k, a, j, b)
+        Receptions like ``receive`` over a channel that never loses them: the same
+        structure, but :mod:`qigraph.drops` never drops them (``qigraph closure --drops``
+        writes its design as these).
 
     Examples
     --------
@@ -58,7 +63,7 @@ def events(*, horizon: int, inputs: int, outputs: int, measure=(), receive=(), f
     changes: dict[int, list[tuple[bool, int, int, int]]] = {}  # k -> (adds, a, j, b)
     lists = {}
     for name, items, width in (("measure", measure, 3), ("receive", receive, 4),
-                               ("forget", forget, 4)):
+                               ("forget", forget, 4), ("reliable", reliable, 4)):
         if not isinstance(items, list | tuple | np.ndarray):
             raise InvalidInputError(name, expected="a sequence of events",
                                     found=type(items).__name__)
@@ -133,6 +138,14 @@ def _strategy(*, inputs: int, outputs: int, horizon: int, density=None):
                                   "forget": st.lists(later, max_size=m * p)})
 
 
+def _write(structure: InformationStructure) -> dict:
+    """The events of a file; ``reliable`` only when there are some (files written before
+    it existed stay as they were)."""
+    par = structure.parameters
+    return {name: [list(e) for e in par.get(name, ())] for name in NAMES
+            if name != "reliable" or par.get(name)}
+
+
 def register() -> None:
     """Register the class (:mod:`qigraph.classes` does, in the order of the docs)."""
     register_class(
@@ -141,6 +154,9 @@ def register() -> None:
                            default=(), doc=doc)
                      for name, doc in (("measure", "measure = [[k, a, b], ...]"),
                                        ("receive", "receive = [[k, a, j, b], ...]"),
-                                       ("forget", "forget = [[k, a, j, b], ...]"))),
+                                       ("forget", "forget = [[k, a, j, b], ...]"),
+                                     ("reliable", "reliable = [[k, a, j, b], ...] (never "
+                                                  "lost)"))),
         strategy=_strategy, summary="what was measured or received and not forgotten",
+        write_tree=_write,
         builtin=True)
