@@ -55,6 +55,12 @@ def add_parser(sub) -> None:
                        help="sampling: the seed (default: fresh; the report gives the one used)")
     check.add_argument("--samples", type=positive, default=None, metavar="N",
                        help="sampling: pairs L, L' to draw at most (default 1)")
+    check.add_argument("--drops", type=drop_budget, default=None, metavar="D",
+                       help="events and delays structures: also decide whether every "
+                            "realization with at most D lost receive events is QI (max: any "
+                            "number; the report gives the margin); exit 1 if not")
+    check.add_argument("--faults", type=_seed, default=0, metavar="F",
+                       help="with --drops: at most F memory faults (unplanned forgets) too")
     check.add_argument("--jobs", type=positive, default=1, metavar="N",
                        help="check the files in N worker processes (default 1); the reports "
                             "keep the order of the files")
@@ -72,10 +78,26 @@ def _seed(text: str) -> int:
     return value
 
 
+def drop_budget(text: str) -> int | str:
+    """``argparse`` type: an integer >= 0, or ``max``."""
+    if text == "max":
+        return text
+    try:
+        return _seed(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer >= 0 or max, found {text!r}") from None
+
+
 def _check(args: argparse.Namespace) -> int:
     options = {}
+    if args.faults and args.drops is None:
+        return report_error(InvalidInputError("--faults", expected="--drops with it",
+                                              found="--faults alone"), path=args.files[0])
+    if args.drops is not None:
+        options = {"drops": args.drops, "faults": args.faults}
     if args.method == "sampling":
-        options = {"rng": args.seed, "samples": args.samples}
+        options |= {"rng": args.seed, "samples": args.samples}
     elif args.seed is not None or args.samples is not None:
         return report_error(InvalidInputError(
             "--seed" if args.seed is not None else "--samples",
@@ -123,7 +145,8 @@ def _one(path: str, task: dict) -> tuple[int, str]:
         return EXIT_BAD_INPUT, error_line(exc, path=path)
     except Exception as exc:  # noqa: BLE001 - its own status; the next file is checked
         return EXIT_INTERNAL, internal_line(exc, path=path)
-    return (EXIT_OK if report.qi else EXIT_NO), text
+    good = report.qi and (report.robust is None or report.robust.robust)
+    return (EXIT_OK if good else EXIT_NO), text
 
 
 def _text(path: str, problem, report, *, arithmetic: str) -> str:
@@ -174,6 +197,8 @@ def _text(path: str, problem, report, *, arithmetic: str) -> str:
             lines.append(f"    {v.inequality} fails at S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
                          "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
             lines.append(f"      {v.describe()}")
+    if report.robust is not None:
+        lines.append(report.robust.describe())
     return "\n".join(lines)
 
 

@@ -41,6 +41,12 @@ def add_parser(sub) -> None:
     cmd.add_argument("--maximum", action="store_true",
                      help="with --subset: a QI sub-structure with the most entries, by exact "
                           "search (structures of at most 18 entries)")
+    cmd.add_argument("--drops", type=_budget, default=None, metavar="D",
+                     help="events and delays structures: the least reliable receptions to "
+                          "add so that every realization with at most D lost receive events "
+                          "is QI (max: any number), written as reliable events")
+    cmd.add_argument("--faults", type=_faults, default=0, metavar="F",
+                     help="with --drops: robust to F memory faults too")
     add_arithmetic(cmd)
     add_format(cmd, "json")
     cmd.add_argument("--out", required=True, metavar="FILE",
@@ -55,6 +61,8 @@ def _closure(args: argparse.Namespace) -> int:
     from ..output import check_output, write_output
     from ..plant import NUMERIC_RTOL
 
+    if args.drops is not None or args.faults:
+        return _robust(args)
     if args.maximum and not args.subset:
         return report_error(InvalidInputError("--maximum", expected="--subset with it",
                                               found="--maximum alone"), path=args.file)
@@ -111,6 +119,58 @@ _FALLBACK = {
 }
 """Why the closure of a class structure is written as blocks (``docs/theory.rst``,
 "Closure within a class")."""
+
+
+def _budget(text: str):
+    from .check import drop_budget
+
+    return drop_budget(text)
+
+
+def _faults(text: str) -> int:
+    from .check import _seed
+
+    return _seed(text)
+
+
+def _robust(args: argparse.Namespace) -> int:
+    """``closure --drops D``: :func:`qigraph.drops.robust_closure` as a problem file."""
+    from ..drops import robust_closure
+    from ..io import Problem, dumps, format_of, load
+    from ..output import check_output, write_output
+
+    try:
+        if args.drops is None:
+            raise InvalidInputError("--faults", expected="--drops with it",
+                                    found="--faults alone")
+        if args.subset:
+            raise InvalidInputError("--subset", expected="no --subset with --drops",
+                                    found="both")
+        fmt = format_of(args.out)
+        check_output(args.out, option="--out", inputs=[args.file])
+        problem = load(args.file)
+        design = robust_closure(problem.plant, problem.structure, drops=args.drops,
+                                faults=args.faults, arithmetic=args.arithmetic)
+        write_output(args.out, dumps(Problem(problem.plant, design, control=problem.control),
+                                     format=fmt), option="--out", inputs=[args.file])
+    except InvalidInputError as exc:
+        return report_error(exc, path=args.file)
+    before = set(problem.structure.parameters.get("reliable", ()))
+    added = [e for e in design.parameters["reliable"] if e not in before]
+    if args.format == "json":
+        say(json.dumps({"file": args.file, "out": args.out, "operation": "robust_closure",
+                        "arithmetic": args.arithmetic, "drops": args.drops,
+                        "faults": args.faults, "kind": design.kind,
+                        "reliable_added": [list(e) for e in added]}), out=args.out)
+        return EXIT_OK
+    budget = "any number of" if args.drops == "max" else str(args.drops)
+    faults = f" and {args.faults} memory faults" if args.faults else ""
+    names = [f"input {a} gets output {b} of time {j} at time {k}" for k, a, j, b in added]
+    what = (f"{plural(len(added), 'reliable reception', 'reliable receptions')} added, the "
+            f"least that keep QI with {budget} lost receptions{faults}")
+    say(f"{args.file}: wrote {args.out}: {what}" + (": " + _listed(names) if names else ""),
+        out=args.out)
+    return EXIT_OK
 
 
 def _as_class(given, closed) -> str:
