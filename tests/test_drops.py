@@ -13,9 +13,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import qigraph as qg
-from qigraph.qi import decide
 from proofs.robust_drops import random_case, smallest_breaking
 from qigraph.drops import as_events, realize, receive_events, robust_closure, robust_qi
+from qigraph.qi import decide
 
 from . import definition
 from .cli import at_root, run  # noqa: F401 - at_root is a fixture
