@@ -55,7 +55,7 @@ def add_parser(sub) -> None:
                        help="sampling: the seed (default: fresh; the report gives the one used)")
     check.add_argument("--samples", type=positive, default=None, metavar="N",
                        help="sampling: pairs L, L' to draw at most (default 1)")
-    check.add_argument("--drops", type=drop_budget, default=None, metavar="D",
+    check.add_argument("--drops", type=_drop_budget, default=None, metavar="D",
                        help="events and delays structures: also decide whether every "
                             "realization with at most D lost receive events is QI (max: any "
                             "number; the report gives the margin); exit 1 if not")
@@ -78,7 +78,7 @@ def _seed(text: str) -> int:
     return value
 
 
-def drop_budget(text: str) -> int | str:
+def _drop_budget(text: str) -> int | str:
     """``argparse`` type: an integer >= 0, or ``max``."""
     if text == "max":
         return text

@@ -122,9 +122,9 @@ _FALLBACK = {
 
 
 def _budget(text: str):
-    from .check import drop_budget
+    from .check import _drop_budget
 
-    return drop_budget(text)
+    return _drop_budget(text)
 
 
 def _faults(text: str) -> int:
