@@ -21,10 +21,11 @@ __all__ = ["ProofResult", "SCRIPTS", "Tally", "main_for"]
 
 SCRIPTS = ("lemma_binary", "theorem1", "corollary1", "lemma_encoding", "corollary2",
            "example1", "proposition1", "corollary_delays", "sparsity_invariance",
-           "theorem1_time_varying")
+           "theorem1_time_varying", "robust_drops")
 """The proof scripts, in the paper's order, then the results qigraph adds: Corollaries D
-and E (the delay classes), sparsity invariance (:mod:`qigraph.synthesis.invariance`) and
-Theorem 1 for time-varying plants."""
+and E (the delay classes), sparsity invariance (:mod:`qigraph.synthesis.invariance`),
+Theorem 1 for time-varying plants and the reduction lemma of robust QI under lost packets
+(:mod:`qigraph.drops`)."""
 
 
 @dataclass(frozen=True)

@@ -154,6 +154,8 @@ class QIReport:
         :math:`\\Phi_{k,j} \\le S_{k,j}` (``product``), scalar conditions
         (``elementwise``), information-plant-information paths (``graph``), reduced
         inequalities (``corollary``), sampled pairs (``sampling``).
+    robust : qigraph.drops.RobustQI or None
+        ``check(..., drops=D)``: robust QI under lost receptions (and memory faults).
     """
 
     qi: bool
@@ -169,6 +171,7 @@ class QIReport:
     witness: object | None = None
     conditions: tuple | None = None
     examined: int = 0
+    robust: object | None = None
 
     def to_dict(self) -> dict:
         """The JSON object of DESIGN.md (without the ``file`` key)."""
@@ -186,6 +189,8 @@ class QIReport:
             out["witness"] = self.witness.to_dict()
         if self.conditions is not None:
             out["conditions"] = [c.to_dict() for c in self.conditions]
+        if self.robust is not None:
+            out.update(self.robust.to_dict())
         return out
 
     # -- reading a report: text (the CLI's), HTML (notebooks), LaTeX (papers) ----------------
@@ -365,6 +370,8 @@ def _text(report, *, source, plant, structure) -> str:
                          f"S_{{{v.k},{v.j}}}[{v.a}, {v.b}] "
                          "(" + ", ".join(f"{key}={val}" for key, val in v.to_dict().items()) + ")")
             lines.append(f"      {v.describe(time_varying=tv)}")
+    if report.robust is not None:  # check(..., drops=D)
+        lines.append(report.robust.describe())
     return "\n".join(lines)
 
 

@@ -15,7 +15,7 @@ MODULES = ["binary", "classes", "errors", "graph", "io", "plant", "qi", "rationa
            "synthesis.export", "synthesis.text", "plot", "cli.solve",
            "certificates", "verifier", "nearest", "explanation", "cli.certify", "cli.verify",
            "cli.explain", "cli.closure", "cli.plot", "progress", "strategies", "sampling", "testing", "symbolic",
-           "sweep", "sweep.families", "sweep.execute", "sweep.checkpoint", "cli.sweep"]
+           "drops", "sweep", "sweep.families", "sweep.execute", "sweep.checkpoint", "cli.sweep"]
 
 
 @pytest.mark.parametrize("name", MODULES)
