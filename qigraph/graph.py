@@ -98,9 +98,10 @@ def from_patterns(structure: InformationStructure, deltas) -> nx.DiGraph:
     return G
 
 
-def path_closure(G: nx.DiGraph, *, max_violations: int | None = None
-                 ) -> tuple[int, int, list[Violation]]:
-    """Test path closure of the time-expanded graph ``G``.
+def path_closure(G: nx.DiGraph, *, max_violations: int | None = None,
+                 progress: bool = False) -> tuple[int, int, list[Violation]]:
+    """Test path closure of the time-expanded graph ``G`` (with a bar over its input
+    nodes when ``progress``).
 
     Returns
     -------
@@ -121,24 +122,30 @@ def path_closure(G: nx.DiGraph, *, max_violations: int | None = None
     >>> paths, missing, violations[0].entry
     (1, 1, (1, 0, 0, 1))
     """
+    from .progress import bar
+
     pred = G.pred
     found: dict[tuple, Violation] = {}
     paths = 0
-    for node in sorted(n for n in G if n[0] == "u"):
-        _, a, k = node
-        known = pred[node]
-        for y in sorted(known):
-            _, c, h = y
-            for mover, attrs in sorted(pred[y].items()):
-                _, d, l = mover  # noqa: E741
-                for src in sorted(pred[mover]):
-                    paths += 1
-                    if src in known:
-                        continue
-                    _, b, j = src
-                    key = (k, j, a, b)
-                    if key not in found:
-                        found[key] = Violation(k=k, h=h, g=attrs["g"], j=j, a=a, c=c, d=d, b=b)
+    inputs = sorted(n for n in G if n[0] == "u")
+    with bar(total=len(inputs), desc="graph", enabled=progress, unit="input") as tick:
+        for node in inputs:
+            tick(1)
+            _, a, k = node
+            known = pred[node]
+            for y in sorted(known):
+                _, c, h = y
+                for mover, attrs in sorted(pred[y].items()):
+                    _, d, l = mover  # noqa: E741
+                    for src in sorted(pred[mover]):
+                        paths += 1
+                        if src in known:
+                            continue
+                        _, b, j = src
+                        key = (k, j, a, b)
+                        if key not in found:
+                            found[key] = Violation(k=k, h=h, g=attrs["g"], j=j, a=a, c=c,
+                                                   d=d, b=b)
     return paths, len(found), [found[key] for key in sorted(found)[:max_violations]]
 
 

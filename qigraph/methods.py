@@ -114,6 +114,9 @@ class Method:
         The arithmetics the method accepts.
     symbolic_plants : bool
         Whether it takes a :class:`qigraph.SymbolicPlant`.
+    progress : bool
+        Whether ``run`` takes ``progress=True`` to show a bar on standard error
+        (:mod:`qigraph.progress`): the methods whose loops can run for minutes.
     """
 
     name: str
@@ -126,6 +129,7 @@ class Method:
     options: tuple[str, ...] = ()
     arithmetics: tuple[str, ...] = ARITHMETICS
     symbolic_plants: bool = False
+    progress: bool = False
 
     @property
     def decides(self) -> bool:

@@ -53,6 +53,7 @@ from .errors import InvalidInputError
 from .markov import as_patterns
 from .methods import METHODS, Method, Outcome, get_method, register_method
 from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, check_rtol, require_compatible
+from .progress import bar
 from .rational import show
 from .report import QIReport, Violation, inequality_text, theorem_count
 from .structure import InformationStructure
@@ -68,7 +69,7 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
           arithmetic: str = "exact", rtol: float = NUMERIC_RTOL,
           max_violations: int | None = MAX_VIOLATIONS, rng=None,
           samples: int | None = None, drops: int | str | None = None,
-          faults: int = 0) -> QIReport:
+          faults: int = 0, progress: bool = False) -> QIReport:
     r"""Decide whether Sparse(S) is QI with respect to :math:`\mathbf{CB}`.
 
     Parameters
@@ -95,6 +96,9 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         (:func:`qigraph.drops.robust_qi`), in ``report.robust``.
     faults : int
         With ``drops``: at most this many memory faults (unplanned forgets) too.
+    progress : bool
+        A progress bar on standard error for the methods whose loops can run long
+        (``elementwise``, ``graph``: :attr:`qigraph.methods.Method.progress`).
 
     Returns
     -------
@@ -161,6 +165,8 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
         spec = _auto(plant, structure)
     deltas = None if spec.patterns is None else plant.markov_patterns(
         spec.patterns(structure.horizon, plant.n), arithmetic=arithmetic, rtol=rtol)
+    if progress and spec.progress:
+        options["progress"] = True
     out = spec.run(plant, structure, deltas, limit=max_violations, **options)
     return QIReport(
         qi=not out.violated, method=spec.name, arithmetic=arithmetic,
@@ -544,25 +550,29 @@ def _packed_delta(deltas, *, N: int, m: int, p: int) -> binary.Packed:
 
 
 def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
-                 limit: int | None) -> Outcome:
+                 limit: int | None, progress: bool = False) -> Outcome:
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = structure.stacked()
     ST = np.ascontiguousarray(S.T)
     Delta = as_patterns(deltas).stacked(N + 1, outputs=p, inputs=m)  # bold Delta
     count, parts = 0, []
     done = np.zeros(S.shape, dtype=bool)  # entries with a witness: the first (i, jj)
-    for i, jj in np.argwhere(Delta):  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
-        rows = np.flatnonzero(ST[i])
-        cols = np.flatnonzero(S[jj])
-        count += rows.size * cols.size
-        grid = np.ix_(rows, cols)
-        new = ~(S[grid] | done[grid])
-        if not new.any():
-            continue
-        r, s = np.nonzero(new)
-        r, s = rows[r], cols[s]
-        done[r, s] = True
-        parts.append(np.stack([r, s, np.full_like(r, i), np.full_like(r, jj)], axis=1))
+    nonzeros = np.argwhere(Delta)
+    with bar(total=len(nonzeros), desc="elementwise", enabled=progress,
+             unit="nonzero") as tick:
+        for i, jj in nonzeros:  # S(k,i) Delta(i,jj) S(jj,l) (1 - S(k,l)) = 0
+            tick(1)
+            rows = np.flatnonzero(ST[i])
+            cols = np.flatnonzero(S[jj])
+            count += rows.size * cols.size
+            grid = np.ix_(rows, cols)
+            new = ~(S[grid] | done[grid])
+            if not new.any():
+                continue
+            r, s = np.nonzero(new)
+            r, s = rows[r], cols[s]
+            done[r, s] = True
+            parts.append(np.stack([r, s, np.full_like(r, i), np.full_like(r, jj)], axis=1))
     violated = int(np.count_nonzero(done))
     if not parts or limit == 0:
         return Outcome(count, violated)
@@ -574,10 +584,11 @@ def _elementwise(plant: Plant, structure: InformationStructure, deltas, *,
 
 
 def _graph(plant: Plant, structure: InformationStructure, deltas, *,
-           limit: int | None) -> Outcome:
+           limit: int | None, progress: bool = False) -> Outcome:
     from .graph import from_patterns, path_closure
 
-    return Outcome(*path_closure(from_patterns(structure, deltas), max_violations=limit))
+    return Outcome(*path_closure(from_patterns(structure, deltas), max_violations=limit,
+                                 progress=progress))
 
 
 def _corollary(plant: Plant, structure: InformationStructure, deltas, *,
@@ -617,10 +628,10 @@ for _method in (
            patterns=_before_last),
     Method("elementwise", _elementwise, ("scalar condition", "scalar conditions"),
            "Rotkowitz and Lall's entrywise test, one nonzero of bold Delta at a time",
-           patterns=lambda N, n: N),
+           patterns=lambda N, n: N, progress=True),
     Method("graph", _graph, ("information-plant-information path",
                              "information-plant-information paths"),
-           "path closure on the time-expanded graph", patterns=_before_last),
+           "path closure on the time-expanded graph", patterns=_before_last, progress=True),
     Method("corollary", _corollary, ("inequality of the class's reduced test",
                                      "inequalities of the class's reduced test"),
            "the reduced test of the structure's class", needs_plant=True,

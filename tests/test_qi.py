@@ -363,3 +363,17 @@ def test_decide_validates_its_arguments():
     with pytest.raises(qg.InvalidInputError, match=r"expected blocks of shape \(m, p\)"):
         qg.qi.decide(plant, qg.sensing([[1, 1]], horizon=2))
     assert qg.qi.decide(plant, st) and qg.qi.decide(plant, st, arithmetic="structural")
+
+
+def test_progress_bars_of_the_long_methods_go_to_stderr_only(capsys):
+    """elementwise and graph show a bar on standard error when asked; the report is the
+    same; the other methods take the flag and show nothing."""
+    problem = qg.load(EXAMPLE_1)
+    for method in ("elementwise", "graph", "product", "theorem"):
+        quiet = qg.check(problem.plant, problem.structure, method=method)
+        shown = qg.check(problem.plant, problem.structure, method=method, progress=True)
+        assert shown == quiet
+        out, err = capsys.readouterr()
+        assert out == ""
+        assert (method in err) == (method in ("elementwise", "graph")), (method, err)
+    assert [m for m, spec in qg.METHODS.items() if spec.progress] == ["elementwise", "graph"]

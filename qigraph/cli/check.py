@@ -58,6 +58,9 @@ def add_parser(sub) -> None:
     check.add_argument("--jobs", type=positive, default=1, metavar="N",
                        help="check the files in N worker processes (default 1); the reports "
                             "keep the order of the files")
+    check.add_argument("--quiet", action="store_true",
+                       help="no progress bar (one is shown on a terminal for the elementwise "
+                            "and graph methods, which can run for minutes)")
     check.set_defaults(run=_check)
 
 
@@ -84,6 +87,8 @@ def _drop_budget(text: str) -> int | str:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from ..progress import wanted
+
     options = {}
     if args.faults and args.drops is None:
         return report_error(InvalidInputError("--faults", expected="--drops with it",
@@ -98,7 +103,8 @@ def _check(args: argparse.Namespace) -> int:
             expected="only with --method sampling", found=f"--method {args.method}"),
             path=args.files[0])
     task = {"method": args.method, "arithmetic": args.arithmetic, "format": args.format,
-            "max_violations": args.max_violations, **options}
+            "max_violations": args.max_violations, **options,
+            "progress": args.jobs == 1 and wanted(quiet=args.quiet)}
     status = EXIT_OK
     for code, text in _outcomes(args.files, task, jobs=args.jobs):
         status = max(status, code)
