@@ -1,4 +1,5 @@
-r"""Definition 2 and the exact arithmetic the proofs need, written out independently.
+r"""Definition 2 and the exact arithmetic the proofs need, written out independently:
+the project's one oracle, which ``tests/definition.py`` reads on qigraph objects.
 
 Nothing here imports qigraph: plants are plain matrices of Python ints or
 :class:`~fractions.Fraction`, structures are stacked bool arrays, and boolean products

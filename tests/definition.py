@@ -1,10 +1,15 @@
-r"""Definition 2 of Furieri and Kamgarpour, implemented directly, for the tests.
+r"""Definition 2 of Furieri and Kamgarpour, for the tests: the project's one oracle,
+:mod:`proofs._definition`, read on qigraph objects.
 
-Nothing here calls qigraph's checker, its Markov patterns, its stacked matrices or its
-boolean kernel: the only things read from qigraph objects are the plant's matrices
-``plant.A``, ``plant.B``, ``plant.C`` (numpy object arrays of Fraction) and the blocks
-``structure.block(k, j)``.  Everything else is written out with plain Python
-:class:`fractions.Fraction` arithmetic and Python sets.
+The arithmetic and Definition 2 itself (exact products, :math:`CA^gB`, the stacked
+:math:`\mathbf{CB}`, boolean products, the violated entries) are those of
+``proofs/_definition.py``, which imports nothing of qigraph; this module only adapts:
+the only things read from qigraph objects are the plant's matrices ``plant.A``,
+``plant.B``, ``plant.C`` (numpy object arrays of Fraction, or tuples of them for a
+time-varying plant) and the blocks ``structure.block(k, j)``.  Nothing here calls
+qigraph's checker, its Markov patterns, its stacked matrices or its boolean kernel.  The
+time-varying blocks :math:`C_h A_{h-1} \cdots A_{l+1} B_l` are formed here, with the
+oracle's exact products.
 
 Definition 2: :math:`\mathcal S = \mathrm{Sparse}(\mathbf S)` is QI with respect to
 :math:`\mathbf{CB}` iff :math:`\mathbf L\,\mathbf{CB}\,\mathbf L' \in \mathcal S` for all
@@ -41,6 +46,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from proofs import _definition as oracle
+
 __all__ = [
     "matmul",
     "markov_parameters",
@@ -69,27 +76,17 @@ def _rows(M) -> Matrix:
     return [[Fraction(x) for x in row] for row in np.asarray(M, dtype=object).tolist()]
 
 
-def matmul(X: Matrix, Y: Matrix) -> Matrix:
-    """The exact product of two list-of-lists matrices.
+matmul = oracle.matmul
+"""The exact product of two list-of-lists matrices (:func:`proofs._definition.matmul`).
 
-    >>> matmul([[Fraction(1), Fraction(2)]], [[Fraction(3)], [Fraction(1, 2)]])
-    [[Fraction(4, 1)]]
-    """
-    inner = len(Y)
-    assert all(len(row) == inner for row in X)
-    cols = len(Y[0]) if Y else 0
-    return [[sum((X[i][t] * Y[t][j] for t in range(inner)), Fraction(0)) for j in range(cols)]
-            for i in range(len(X))]
+>>> matmul([[Fraction(1), Fraction(2)]], [[Fraction(3)], [Fraction(1, 2)]])
+[[Fraction(4, 1)]]
+"""
 
 
 def markov_parameters(plant, count: int) -> list[Matrix]:
     r""":math:`C A^g B` for :math:`g = 0, \dots, count-1`, exactly."""
-    A, B, C = _rows(plant.A), _rows(plant.B), _rows(plant.C)
-    out, X = [], B
-    for _ in range(count):
-        out.append(matmul(C, X))
-        X = matmul(A, X)
-    return out
+    return oracle.markov_parameters(_rows(plant.A), _rows(plant.B), _rows(plant.C), count)
 
 
 def markov_patterns(plant, count: int) -> list[np.ndarray]:
@@ -123,16 +120,13 @@ def stacked_cb(plant, horizon: int) -> Matrix:
     plant block :math:`(h, l)` is :func:`block_parameter` for :math:`h \le N-1` and zero
     for :math:`h = N` (there is no :math:`C_N`)."""
     N, m, p = horizon, plant.m, plant.p
-    varying = time_varying(plant)
-    markov = None if varying else markov_parameters(plant, N)
+    if not time_varying(plant):
+        return oracle.stacked_cb(_rows(plant.A), _rows(plant.B), _rows(plant.C), N)
     zero = [[Fraction(0)] * m for _ in range(p)]
     out = [[Fraction(0)] * (m * (N + 1)) for _ in range(p * (N + 1))]
     for h in range(N + 1):
         for l in range(h):  # noqa: E741 - the paper's l
-            if varying:
-                block = block_parameter(plant, h, l) if h < N else zero
-            else:
-                block = markov[h - l - 1]
+            block = block_parameter(plant, h, l) if h < N else zero
             for c in range(p):
                 for d in range(m):
                     out[h * p + c][l * m + d] = block[c][d]
@@ -165,18 +159,11 @@ def violated_entries(plant, structure, *, cb: Matrix | None = None
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     S = stacked_s(structure)
     cb = stacked_cb(plant, N) if cb is None else cb
-    rows_s = [set(np.flatnonzero(S[r]).tolist()) for r in range(S.shape[0])]
-    rows_cb = [{l for l, x in enumerate(row) if x != 0} for row in cb]  # noqa: E741
     out = set()
-    for r in range(S.shape[0]):
-        reach = set()
-        for i in rows_s[r]:
-            for l in rows_cb[i]:  # noqa: E741
-                reach |= rows_s[l]
-        for c in reach - rows_s[r]:
-            k, a = divmod(r, m)
-            j, b = divmod(c, p)
-            out.add((k, j, a, b))
+    for r, c in np.argwhere(oracle.violated(S, struct_cb(cb))).tolist():
+        k, a = divmod(r, m)
+        j, b = divmod(c, p)
+        out.add((k, j, a, b))
     return out
 
 
@@ -227,8 +214,7 @@ def witness(violation, *, m: int, p: int, N: int) -> tuple[Matrix, Matrix, tuple
 
 # -- QI structures by closure ------------------------------------------------------------------
 
-def _bool_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    return (X.astype(np.int64) @ Y.astype(np.int64)) > 0
+_bool_product = oracle.bool_product
 
 
 def closure(S: np.ndarray, delta: np.ndarray) -> np.ndarray:
