@@ -59,7 +59,8 @@ import numpy as np
 from . import binary
 from .errors import InvalidInputError
 from .markov import as_patterns
-from .plant import ARITHMETICS, NUMERIC_RTOL, Plant, as_plant, require_compatible
+from .nearest import _patterns  # the exact patterns of a checked plant and structure
+from .plant import NUMERIC_RTOL, Plant
 from .report import Violation
 from .structure import InformationStructure
 
@@ -308,17 +309,6 @@ def _threats(facts: _Facts, deltas) -> tuple[np.ndarray, np.ndarray]:
     tau[:N] = facts.tau
     by_drops = external.reshape(first.shape) | (first < tau)
     return every.reshape(first.shape)[:N], by_drops[:N]
-
-
-def _patterns(plant: Plant, structure: InformationStructure, *, arithmetic: str,
-              rtol: float) -> tuple:
-    if arithmetic not in ARITHMETICS:
-        raise InvalidInputError("arithmetic", expected="one of " + ", ".join(ARITHMETICS),
-                                found=repr(arithmetic))
-    plant = as_plant(plant)
-    require_compatible(plant, structure)
-    return plant.markov_patterns(max(structure.horizon - 1, 1), arithmetic=arithmetic,
-                                 rtol=rtol)
 
 
 def _budget(value, *, key: str, allow_max: bool) -> int | None:

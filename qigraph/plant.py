@@ -305,6 +305,15 @@ class Plant:
         self._require_invariant("g", what="Delta_g")
         return self.markov_patterns(g + 1, arithmetic=arithmetic, rtol=rtol)[g]
 
+    def _check_block(self, h, l) -> None:  # noqa: E741 - the paper's l
+        """Refuse a block (h, l) of CB that is not 0 <= l < h (<= N when time-varying)."""
+        if not (isinstance(h, int) and isinstance(l, int) and 0 <= l < h):
+            raise InvalidInputError("(h, l)", expected="integers 0 <= l < h",
+                                    found=f"{show(h)}, {show(l)}")
+        if self.time_varying and h > self.horizon:
+            raise InvalidInputError("h", expected=f"at most the horizon {self.horizon}",
+                                    found=str(h))
+
     def markov_block(self, h: int, l: int, *, arithmetic: str = "exact",  # noqa: E741
                      rtol: float = NUMERIC_RTOL) -> np.ndarray:
         r""":math:`\Delta_{h,l}`, the pattern of block :math:`(h, l)` of :math:`\mathbf{CB}`
@@ -317,13 +326,8 @@ class Plant:
         >>> [int(plant.markov_block(h, 0)[0, 0]) for h in (1, 2, 3)]
         [1, 0, 0]
         """
-        if not (isinstance(h, int) and isinstance(l, int) and 0 <= l < h):
-            raise InvalidInputError("(h, l)", expected="integers 0 <= l < h",
-                                    found=f"{show(h)}, {show(l)}")
+        self._check_block(h, l)
         if self.time_varying:
-            if h > self.horizon:
-                raise InvalidInputError("h", expected=f"at most the horizon {self.horizon}",
-                                        found=str(h))
             return self.markov_patterns(0, arithmetic=arithmetic, rtol=rtol).block(h, l)
         return self.markov_patterns(h - l, arithmetic=arithmetic, rtol=rtol)[h - l - 1]
 
@@ -376,13 +380,8 @@ class Plant:
         >>> Plant([[2]], [[1]], [[3]]).markov_parameter(3, 0)
         array([[Fraction(12, 1)]], dtype=object)
         """
-        if not (isinstance(h, int) and isinstance(l, int) and 0 <= l < h):
-            raise InvalidInputError("(h, l)", expected="integers 0 <= l < h",
-                                    found=f"{show(h)}, {show(l)}")
+        self._check_block(h, l)
         if self.time_varying:
-            if h > self.horizon:
-                raise InvalidInputError("h", expected=f"at most the horizon {self.horizon}",
-                                        found=str(h))
             if self._values is None:
                 self._values = _time_varying_values(self)
             return self._values[h][l]
