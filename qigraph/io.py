@@ -233,6 +233,53 @@ class _Repeated:
         self.key = key
 
 
+_TAG = "\x00"
+"""What the JSON reader puts in front of the text of each float literal."""
+
+_NUL_ESCAPE = re.compile(r"\\u0000", re.IGNORECASE)
+
+
+def _untag(value, path: str):
+    """The JSON tree with each tagged float literal a :class:`FloatText`, and each of the
+    plant's matrices (:data:`_REAL_MATRICES`) whose strings are all float literals a
+    :class:`~qigraph.rational.ParsedFloats` of their plain texts."""
+    if isinstance(value, dict):
+        return {key: _untag(item, f"{path}.{key}" if path else key)
+                for key, item in value.items()}
+    if isinstance(value, list):
+        if path in _REAL_MATRICES:
+            plain = _plain_texts(value)
+            if plain is not None:
+                return ParsedFloats(plain)
+        return [_untag(item, f"{path}[]") for item in value]
+    if type(value) is str and value.startswith(_TAG):
+        return FloatText(value[1:])
+    return value
+
+
+def _plain_texts(value: list) -> list | None:
+    """``value`` (nested lists) with the tags taken off its float literals; None when it
+    holds anything but ints, tagged floats and lists (a string of the file, a table)."""
+    out = []
+    for item in value:
+        if type(item) is list:
+            if item and all(type(x) is int or (type(x) is str and x[:1] == _TAG)
+                            for x in item):
+                out.append([x[1:] if type(x) is str else x for x in item])
+                continue
+            inner = _plain_texts(item)
+            if inner is None:
+                return None
+            out.append(inner)
+        elif type(item) is int:
+            out.append(item)
+        elif type(item) is str and item[:1] == _TAG:
+            out.append(item[1:])
+        else:
+            return None
+    return out
+
+
 def _repeated_path(tree, where: str = "") -> str | None:
     """The dotted path of the first repeated key in a JSON tree, or None."""
     if isinstance(tree, dict):
@@ -259,8 +306,12 @@ def _parse(text: str, *, format: str) -> dict:
         raise InvalidInputError("text", expected="a str", found=found)
     if format == "json":
         repeated: list[str] = []  # the tree is searched for the path only after one
+        # Float literals come back tagged (one C-level string concatenation each, not a
+        # FloatText object), unless the text could hold a tagged-looking string itself.
+        tagged = not _NUL_ESCAPE.search(text)
         try:
-            tree = json.loads(text, parse_float=FloatText, parse_constant=FloatText,
+            tree = json.loads(text, parse_float=_TAG.__add__ if tagged else FloatText,
+                              parse_constant=FloatText,
                               object_pairs_hook=lambda pairs: _unique_keys(pairs, repeated))
         except json.JSONDecodeError as exc:
             raise InvalidInputError("file", expected="valid JSON",
@@ -272,6 +323,8 @@ def _parse(text: str, *, format: str) -> dict:
         if repeated:
             raise InvalidInputError(_repeated_path(tree), expected="each key once in its "
                                     "object", found="the key again")
+        if tagged:
+            tree = _untag(tree, "")
     elif format == "toml":
         try:
             tree = toml_loads(text)

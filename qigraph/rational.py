@@ -512,6 +512,8 @@ def _from_flat(flat: list, rows: int, cols: int, *, key: str, floats: str = "exa
         if fast is not None:
             numerators, denominator = fast
             return RationalMatrix(numerators.reshape(rows, cols), denominator)
+    if parsed:  # the general path says what is wrong with a literal, as it was written
+        flat = [FloatText(x) if type(x) is str else x for x in flat]
     values = [as_fraction(x, key=_entry(key, i, cols), floats=floats)
               for i, x in enumerate(flat)]
     if notes is not None and floats == "exact" and kinds & {float, np.float64, np.float32,

@@ -228,3 +228,26 @@ def test_large_plant_decimals_are_exact_and_integer_fields_still_refuse_floats(t
     assert len(bad) > _FAST_TOML_BYTES and bad != text
     with pytest.raises(qg.InvalidInputError, match=r"structure\.S\[0\]\[0\].*found 1\.0"):
         qg.loads(bad)
+
+
+def test_json_float_literals_are_exact_and_strings_stay_strings():
+    """The JSON reader tags float literals instead of making one FloatText each: a plant
+    matrix of literals is read exactly, a string in it is read as the string it is (or
+    refused as one), and a float where an integer belongs is refused as written."""
+    tree = {"plant": {"A": [[0.5, -2.5e-3], [1, 3]], "B": [[1], [0]]},
+            "structure": {"type": "sensing", "horizon": 2, "S": [[1, 1]]}}
+    plant = qg.loads(json.dumps(tree), format="json").plant
+    assert plant.A.tolist() == [[Fraction(1, 2), Fraction(-1, 400)], [1, 3]]
+    tree["plant"]["A"][1][0] = "1/3"
+    assert qg.loads(json.dumps(tree), format="json").plant.A[1][0] == Fraction(1, 3)
+    tree["plant"]["A"][1][0] = "."
+    with pytest.raises(qg.InvalidInputError, match=r"plant\.A\[1\]\[0\].*found '\.'"):
+        qg.loads(json.dumps(tree), format="json")
+    tree["plant"]["A"][1][0] = 1e-5
+    tree["structure"]["horizon"] = 2.0
+    with pytest.raises(qg.InvalidInputError, match=r"structure\.horizon.*found 2\.0"):
+        qg.loads(json.dumps(tree), format="json")
+    tree["structure"]["horizon"] = 2
+    text = json.dumps(tree).replace('"type"', '"note": "\\u0000x", "type"')
+    with pytest.raises(qg.InvalidInputError, match="note"):  # the escape's path, same answer
+        qg.loads(text, format="json")
