@@ -132,13 +132,22 @@ class RobustQI:
         if self.faults:
             budget += f" and {self.faults} memory fault{'s' if self.faults != 1 else ''}"
         head = f"robustly QI to {budget}" if self.robust else f"NOT robustly QI to {budget}"
-        margin = (f"QI with every one of the {self.receives} receive events lost"
-                  if self.margin == self.receives else
-                  "broken with every packet delivered" if self.margin < 0 else
-                  f"margin {self.margin}: robust to any {self.margin} lost, not to "
-                  f"{self.margin + 1}")
+        M = self.margin
+        fault = ", with a memory fault" if self.forgotten else ""
+        if M == self.receives:
+            margin = (f"QI with every one of the {self.receives} receive events lost"
+                      if self.receives else "no receive events to lose")
+        elif M < 0 and self.forgotten:
+            margin = "margin -1: a memory fault breaks it with every packet delivered"
+        elif M < 0:
+            margin = "margin -1: not QI even with every packet delivered"
+        elif M == 0:
+            margin = f"margin 0: a single lost reception can break it{fault}"
+        else:
+            margin = (f"margin {M}: any {M} lost reception{'s' if M > 1 else ''} keep"
+                      f"{'' if M > 1 else 's'} it QI, some {M + 1} break it{fault}")
         lines = [f"  {head} ({margin})"]
-        if not self.robust:
+        if not self.robust and (self.lost or self.forgotten):
             what = [f"input {a} does not receive output {b} of time {j} at time {k}"
                     for k, a, j, b in self.lost]
             what += [f"input {a} forgets output {b} of time {j} at time {k} (memory fault)"

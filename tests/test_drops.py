@@ -213,3 +213,88 @@ def test_time_varying_plants_against_enumeration(seed):
     assert r.margin == (r.receives if found is None else found[0] - 1)
     if found is not None:
         assert not decide(varying, realize(s, lost=r.lost, forgotten=r.forgotten))
+
+
+def delays_margin_by_messages(is_qi, plant, d, *, horizon: int):
+    """The margin of a ``delays`` structure by its own definition, not through
+    :func:`as_events`: a message carries output b of time l to input a (arriving at time
+    l + d_ab > l); losing it, input a never knows y^b_l. Every set of lost messages, by
+    size, each realization built as blocks; -1 if not QI with every message delivered."""
+    N = horizon
+    m, p = len(d), len(d[0])
+    messages = [(l, a, b) for a in range(m) for b in range(p) if d[a][b] not in (0, "inf")
+                for l in range(N) if l + d[a][b] <= N - 1]  # noqa: E741
+    for size in range(len(messages) + 1):
+        for lost in itertools.combinations(messages, size):
+            blocks = {}
+            for k in range(N):
+                for j in range(k + 1):
+                    blocks[(k, j)] = [[int(d[a][b] != "inf" and j <= k - d[a][b]
+                                           and (j, a, b) not in lost) for b in range(p)]
+                                      for a in range(m)]
+            s = qg.InformationStructure.from_blocks(blocks, horizon=N, inputs=m, outputs=p)
+            if not is_qi(s):
+                return size - 1, len(messages)
+    return len(messages), len(messages)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), varying=st.booleans())
+@example(seed=1, varying=False)
+def test_delays_drops_equal_lost_messages(seed, varying):
+    """``--drops`` on a ``delays`` structure is the margin over lost messages (one per
+    output, time and link), enumerated on the structure's own definition."""
+    rng = random.Random(seed)
+    N, m, p = rng.choice([(3, 1, 1), (3, 2, 1), (3, 1, 2), (4, 1, 1), (3, 2, 2)])
+    d = [[rng.choice([0, 1, 1, 2, "inf"]) for _ in range(p)] for _ in range(m)]
+    plant, _ = random_case(rng, N=N, m=m, p=p, events=1)
+    if varying:  # A_k: the plant's A at even times, zero at odd ones
+        plant = qg.Plant([plant.A if k % 2 == 0 else np.zeros_like(plant.A)
+                          for k in range(N)], plant.B, plant.C)
+    s = qg.delays(d, horizon=N)
+    margin, messages = delays_margin_by_messages(theorem(plant), plant, d, horizon=N)
+    r = robust_qi(plant, s, drops="max")
+    assert (r.margin, r.receives) == (margin, messages)
+    if not r.robust and r.lost:
+        assert not decide(plant, realize(s, lost=r.lost))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_delays_drops_against_definition_2(seed):
+    rng = random.Random(100 + seed)
+    d = [[rng.choice([0, 1, 2, "inf"]) for _ in range(2)]]
+    plant, _ = random_case(rng, N=3, m=1, p=2, events=1)
+    margin, _ = delays_margin_by_messages(lambda x: definition.is_qi(plant, x), plant, d,
+                                          horizon=3)
+    assert robust_qi(plant, qg.delays(d, horizon=3), drops="max").margin == margin
+
+
+NOT_QI = EXAMPLE.replace("[[1, 0, 0, 0], [2, 0, 0, 0], [2, 0, 1, 0]]", "[[2, 0, 1, 0]]")
+"""Input 0 forgets y_0 at time 1 for good, while it knows y_1 at time 2, which its
+decision at time 0 moved: not QI with every packet delivered."""
+
+
+def test_not_qi_nominally_has_margin_minus_one(capsys, tmp_path):
+    path = tmp_path / "nq.toml"
+    path.write_text(NOT_QI)
+    code, out, _ = run(capsys, "check", str(path), "--drops", "max", "--format", "json")
+    line = json.loads(out)
+    assert code == 1 and not line["qi"] and not line["robust"]
+    assert (line["margin"], line["drops"]) == (-1, [])
+    assert line["drop_violation"] == line["violations"][0]
+    code, out, _ = run(capsys, "check", str(path), "--drops", "max")
+    assert code == 1
+    assert "NOT robustly QI to any number of lost receptions (margin -1: not QI even with " \
+           "every packet delivered)" in out
+    assert out.count("fails at") == 1  # the nominal violation, not repeated
+
+
+def test_a_fault_alone_has_margin_minus_one():
+    # paper Example 1 as events: forgetting y_0^3 at time 2 (a fault) breaks it
+    from qigraph.io import load
+
+    problem = load("examples/paper-example-1-events.toml")
+    r = robust_qi(problem.plant, problem.structure, drops="max", faults=1)
+    assert (r.margin, r.lost, r.forgotten) == (-1, (), ((2, 0, 0, 2),))
+    assert "margin -1: a memory fault breaks it with every packet delivered" in r.describe()
+    assert robust_qi(problem.plant, problem.structure, drops=0).robust
