@@ -1,13 +1,24 @@
 """Time ``check --drops max`` (:func:`qigraph.drops.robust_qi`) on events structures with
-10, 30 and 100 receive events, against the enumeration of every realization with at most
-``D`` lost receptions, each decided by :func:`qigraph.qi.decide` (the brute force the
-reduction lemma replaces), measured in the same run on the same inputs.
+10, 30 and 100 receive events and intermediate margins, against the enumeration of every
+realization with at most ``margin + 1`` lost receptions, each decided by
+:func:`qigraph.qi.decide` (the brute force the reduction lemma replaces), measured in the
+same run on the same inputs.
 
-The enumeration runs up to the budget the margin needs (``margin + 1`` lost), capped at
-``--cap`` realizations; where it does not fit, only the lemma is timed.  Both must agree
-on the margin where both run.
+The instances (:func:`instance`): ``m`` subsystems in a chain, each input reaching its own
+and its neighbours' outputs through an ``s``-step delay line (``Delta_{s-1}``
+tridiagonal, the others zero); each controller measures its own output and receives every
+other output ``y^b_j`` over a lossy network, sent at times ``j + 1, ..., j + r`` with ``r``
+drawn per fact from ``copies``.  Such a structure is QI (a one-step delays structure), and
+its margin is the fewest copies of a fact needed within the horizon, minus one.
 
-Run: ``python benchmarks/drops.py`` (``--repeat R``, ``--cap C``).
+The enumeration decides every realization up to the margin and those of size
+``margin + 1`` up to the first that breaks (the column ``realizations`` counts them); it
+is skipped where it could decide more than ``--cap`` (default 200,000); both must agree on the margin
+where both run.  The lemma is timed ``--repeat`` times, the enumeration
+``--brute-repeat`` times; the table gives best..worst and the ratio of the medians (and
+its range, worst enumeration over best lemma and best over worst).
+
+Run: ``python benchmarks/drops.py`` (``--repeat R``, ``--brute-repeat B``, ``--cap C``).
 """
 
 from __future__ import annotations
@@ -15,60 +26,61 @@ from __future__ import annotations
 import argparse
 import itertools
 import random
+import statistics
 import time
 from math import comb
+
+import numpy as np
 
 import qigraph as qg
 from qigraph.drops import realize, receive_events, robust_qi
 from qigraph.qi import decide
 
-CASES = ((10, 5, 1, 1), (30, 6, 2, 1), (100, 10, 2, 2))
-"""(receive events, N, m, p)."""
+CASES = ((10, 2, 4, 3, (2, 3), 2), (30, 2, 7, 4, (3, 4), 2), (100, 3, 8, 4, (2, 4), 100),
+         (100, 3, 7, 4, (3, 4), 6))
+"""(receive events, m, N, s, copies, seed): seeds chosen for the count of receive events."""
 
 
-def instance(receives: int, N: int, m: int, p: int, *, seed: int):
-    """A chain plant and a QI events structure: the QI closure of sparse measurements,
-    told as events (one reception where a fact appears, a forget where it goes), plus
-    backup receptions of known facts up to ``receives`` events."""
+def instance(*, m: int, N: int, s: int, copies: tuple[int, int], seed: int):
+    """The chain plant with ``s``-step input delay lines and the events structure of
+    redundant receptions described in the module docstring."""
     rng = random.Random(seed)
-    n = m
-    A = [[int(abs(i - j) <= 1) for j in range(n)] for i in range(n)]
-    plant = qg.Plant(A, [[int(i == j) for j in range(m)] for i in range(n)],
-                     [[int(i == j) for j in range(n)] for i in range(p)])
-    base = qg.events(horizon=N, inputs=m, outputs=p,
-                     measure=[(k, a, a % p) for k in range(N) for a in range(m)])
-    S = qg.closure(plant, base).stacked()
-    known = lambda k, a, j, b: bool(S[k * m + a, j * p + b])  # noqa: E731
-    measure, receive, forget = [], set(), []
-    for k, a, j, b in itertools.product(range(N), range(m), range(N), range(p)):
-        if j > k:
-            continue
-        before = k > j and known(k - 1, a, j, b)
-        if known(k, a, j, b) and not before:
-            (measure.append((k, a, b)) if k == j else receive.add((k, a, j, b)))
-        elif before and not known(k, a, j, b):
-            forget.append((k, a, j, b))
-    spare = [(k, a, j, b) for k, a, j, b in itertools.product(range(N), range(m), range(N),
-                                                              range(p))
-             if j < k and known(k, a, j, b) and (k, a, j, b) not in receive]
-    rng.shuffle(spare)
-    receive |= set(spare[:max(0, receives - len(receive))])
-    return plant, qg.events(horizon=N, inputs=m, outputs=p, measure=measure,
-                            receive=sorted(receive), forget=forget)
+    n = m * s
+    A, B, C = np.zeros((n, n), int), np.zeros((n, m), int), np.zeros((m, n), int)
+    for a in range(m):
+        B[a * s, a] = 1
+        for i in range(s - 1):
+            A[a * s + i + 1, a * s + i] = 1
+        for c in range(max(0, a - 1), min(m, a + 2)):
+            C[c, a * s + s - 1] = 1
+    plant = qg.Plant(A.tolist(), B.tolist(), C.tolist())
+    measure = [(k, a, a) for k in range(N) for a in range(m)]
+    receive = []
+    for a, b in itertools.product(range(m), range(m)):
+        if a != b:
+            for j in range(N):
+                r = rng.randint(*copies)
+                receive += [(t, a, j, b) for t in range(j + 1, min(j + r, N - 1) + 1)]
+    return plant, qg.events(horizon=N, inputs=m, outputs=m, measure=measure, receive=receive)
 
 
-def brute_margin(plant, s, *, cap: int):
-    """The margin by enumeration, or None past ``cap`` realizations."""
+def realizations(receives: int, margin: int) -> int:
+    """How many realizations the enumeration decides at most to find the margin."""
+    return sum(comb(receives, size) for size in range(min(margin + 1, receives) + 1))
+
+
+def brute_margin(plant, s) -> tuple[int, int]:
+    """The margin by enumeration (the size of the smallest breaking set, minus one), and
+    how many realizations were decided (every one up to the margin, then those of size
+    margin + 1 up to the first that breaks)."""
     events = receive_events(s)
-    done = 0
+    decided = 0
     for size in range(len(events) + 1):
-        done += comb(len(events), size)
-        if done > cap:
-            return None, done
         for lost in itertools.combinations(events, size):
+            decided += 1
             if not decide(plant, realize(s, lost=lost), method="theorem"):
-                return size - 1, done
-    return len(events), done
+                return size - 1, decided
+    return len(events), decided
 
 
 def timed(f, repeat: int):
@@ -77,28 +89,38 @@ def timed(f, repeat: int):
         t = time.perf_counter()
         out = f()
         times.append(time.perf_counter() - t)
-    return out, min(times), max(times)
+    return out, times
+
+
+def span(times: list[float]) -> str:
+    return f"{min(times):.4f}..{max(times):.4f}"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--cap", type=int, default=20000)
+    parser.add_argument("--repeat", type=int, default=20)
+    parser.add_argument("--brute-repeat", type=int, default=3)
+    parser.add_argument("--cap", type=int, default=200000)
     args = parser.parse_args()
-    print(f"{'receives':>8} {'N,m,p':>8} {'margin':>6} {'lemma s (best..worst)':>22} "
-          f"{'realizations':>12} {'enumeration s':>14} {'ratio':>8}")
-    for receives, N, m, p in CASES:
-        plant, s = instance(receives, N, m, p, seed=receives)
-        receives = len(receive_events(s))
-        r, best, worst = timed(lambda plant=plant, s=s: robust_qi(plant, s, drops="max"), args.repeat)
-        (margin, count), b_best, _ = timed(lambda plant=plant, s=s: brute_margin(plant, s, cap=args.cap), 1)
-        if margin is not None:
+    print(f"{'receives':>8} {'N,m,s':>7} {'margin':>6} {'lemma s':>15} {'realizations':>12} "
+          f"{'enumeration s':>15} {'ratio (range)':>20}")
+    for _, m, N, s, copies, seed in CASES:
+        plant, st = instance(m=m, N=N, s=s, copies=copies, seed=seed)
+        receives = len(receive_events(st))
+        r, lemma = timed(lambda plant=plant, st=st: robust_qi(plant, st, drops="max"),
+                         args.repeat)
+        count = realizations(receives, r.margin)
+        if count <= args.cap:
+            (margin, count), brute = timed(lambda plant=plant, st=st: brute_margin(plant, st),
+                                           args.brute_repeat)
             assert margin == r.margin, (margin, r.margin)
-            tail = f"{count:>12} {b_best:>14.3f} {b_best / best:>8.0f}"
+            ratio = statistics.median(brute) / statistics.median(lemma)
+            tail = (f"{count:>12} {span(brute):>15} "
+                    f"{f'{ratio:.0f} ({min(brute) / max(lemma):.0f}..{max(brute) / min(lemma):.0f})':>20}")
         else:
-            tail = f"{'> ' + str(args.cap):>12} {'(not run)':>14} {'':>8}"
-        print(f"{receives:>8} {f'{N},{m},{p}':>8} {r.margin:>6} "
-              f"{f'{best:.4f}..{worst:.4f}':>22} {tail}")
+            tail = f"{count:>12} {f'(> cap {args.cap})':>15} {'':>20}"
+        print(f"{receives:>8} {f'{N},{m},{s}':>7} {r.margin:>6} {span(lemma):>15} {tail}",
+              flush=True)
 
 
 if __name__ == "__main__":

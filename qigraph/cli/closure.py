@@ -163,11 +163,12 @@ def _robust(args: argparse.Namespace) -> int:
                         "faults": args.faults, "kind": design.kind,
                         "reliable_added": [list(e) for e in added]}), out=args.out)
         return EXIT_OK
-    budget = "any number of" if args.drops == "max" else str(args.drops)
-    faults = f" and {args.faults} memory faults" if args.faults else ""
+    budget = ("any number of lost receptions" if args.drops == "max"
+              else plural(args.drops, "lost reception", "lost receptions"))
+    faults = " and " + plural(args.faults, "memory fault", "memory faults") if args.faults else ""
     names = [f"input {a} gets output {b} of time {j} at time {k}" for k, a, j, b in added]
     what = (f"{plural(len(added), 'reliable reception', 'reliable receptions')} added, the "
-            f"least that keep QI with {budget} lost receptions{faults}")
+            f"least that keep QI with {budget}{faults}")
     say(f"{args.file}: wrote {args.out}: {what}" + (": " + _listed(names) if names else ""),
         out=args.out)
     return EXIT_OK
