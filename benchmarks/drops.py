@@ -16,7 +16,7 @@ The enumeration decides every realization up to the margin and those of size
 is skipped where it could decide more than ``--cap`` (default 200,000); both must agree on the margin
 where both run.  The lemma is timed ``--repeat`` times, the enumeration
 ``--brute-repeat`` times; the table gives best..worst and the ratio of the medians (and
-its range, worst enumeration over best lemma and best over worst).
+its range: best enumeration over worst lemma .. worst over best).
 
 Run: ``python benchmarks/drops.py`` (``--repeat R``, ``--brute-repeat B``, ``--cap C``).
 """
@@ -107,6 +107,7 @@ def main() -> None:
     for _, m, N, s, copies, seed in CASES:
         plant, st = instance(m=m, N=N, s=s, copies=copies, seed=seed)
         receives = len(receive_events(st))
+        robust_qi(plant, st, drops="max")  # warm-up: Markov patterns cached, imports done
         r, lemma = timed(lambda plant=plant, st=st: robust_qi(plant, st, drops="max"),
                          args.repeat)
         count = realizations(receives, r.margin)
