@@ -145,6 +145,8 @@ EXAMPLE_VERDICTS = [
     ("synthesis-not-qi.toml", False, False),
     ("synthesis-expected-cost.toml", False, False),
     ("time-varying.toml", True, True),
+    ("drops-retransmission.toml", True, True),
+    ("drops-no-retransmission.toml", True, True),
 ]
 """Every bundled example with its verdict in exact and in structural arithmetic."""
 
