@@ -25,23 +25,32 @@ Examples
 >>> report.inequalities, report.examined          # Theorem 1's 15; product's 6 blocks
 (15, 6)
 
-A method of one's own is one object; here Definition 2 on single-entry matrices,
-:math:`\mathrm{Struct}(\mathbf S\,\mathbf{CB}\,\mathbf S) \le \mathbf S`, counted in
-nonzero entries of CB:
+A method of one's own is one object; here Definition 2 on single-entry matrices: entry
+:math:`(r, s)` is violated when :math:`\mathbf S(r, i)\,\mathbf{CB}(i, l)\,\mathbf S(l, s)
+= 1` for some :math:`i, l` while :math:`\mathbf S(r, s) = 0`, and :math:`(i, l)` gives the
+Theorem 1 violation; its work is counted in nonzero entries of CB:
 
 >>> import numpy as np
 >>> from qigraph.methods import Method, Outcome, register_method, unregister_method
 >>> def single_entries(plant, structure, deltas, *, limit):
-...     S = structure.stacked().astype(int)
-...     CB = (plant.stacked_cb(structure.horizon) != 0).astype(int)
-...     outside = (S @ CB @ S > 0) & ~structure.stacked()
-...     return Outcome(int(CB.sum()), int(outside.sum()))
+...     N, m, p = structure.horizon, structure.inputs, structure.outputs
+...     S, CB = structure.stacked(), plant.stacked_cb(N) != 0
+...     found = []
+...     for r, s in np.argwhere((S @ CB @ S) & ~S):
+...         i, l = next((i, l) for i in np.flatnonzero(S[r]) for l in np.flatnonzero(CB[i])
+...                     if S[l, s])
+...         (k, a), (j, b), (h, c), (q, d) = (divmod(int(x), y) for x, y in
+...                                           ((r, m), (s, p), (i, p), (l, m)))
+...         found.append(qg.Violation(k=k, h=h, g=h - q - 1, j=j, a=a, c=c, d=d, b=b))
+...     found.sort(key=lambda v: v.entry)
+...     return Outcome(int(CB.sum()), len(found), tuple(found[:limit]))
 >>> _ = register_method(Method("single-entries", single_entries, ("entry of CB", "entries of CB"),
 ...                            "Definition 2 on single-entry L, L'", needs_plant=True))
 >>> problem = qg.load("examples/not-qi-forgetting.toml")
 >>> report = qg.check(problem.plant, problem.structure, method="single-entries")
->>> report.qi, report.violated_entries, report.examined
-(False, 1, 18)
+>>> report.qi, report.examined, report.violations == qg.check(problem.plant,
+...                                                           problem.structure).violations
+(False, 18, True)
 >>> _ = unregister_method("single-entries")
 """
 
@@ -71,7 +80,7 @@ class Outcome:
         How many entries :math:`(k, j, a, b)` of S are violated (0 for QI).
     violations : tuple of Violation
         One per violated entry, sorted by entry, at most the ``limit`` the method was
-        given (none for ``limit=0``).
+        given (none for ``limit=0``); at least one when ``violated`` and ``limit`` is not 0.
     details : Mapping
         Further fields of :class:`qigraph.QIReport` the method fills (``seed``,
         ``samples``, ``miss_probability``, ``witness``, ``conditions``).

@@ -168,6 +168,9 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     if progress and spec.progress:
         options["progress"] = True
     out = spec.run(plant, structure, deltas, limit=max_violations, **options)
+    if out.violated and not out.violations:  # a method's fault, never a verdict
+        raise RuntimeError(f"method {spec.name!r} found {out.violated} violated entries but "
+                           "listed none (a report that is not QI lists at least one)")
     return QIReport(
         qi=not out.violated, method=spec.name, arithmetic=arithmetic,
         inequalities=theorem_count(structure.horizon), examined=out.examined,

@@ -379,3 +379,21 @@ def test_progress_bars_of_the_long_methods_go_to_stderr_only(capsys):
         assert out == ""
         assert (method in err) == (method in ("elementwise", "graph")), (method, err)
     assert [m for m, spec in qg.METHODS.items() if spec.progress] == ["elementwise", "graph"]
+
+
+def test_a_registered_method_that_lists_no_violation_is_an_error_not_a_verdict():
+    """A report that is not QI lists at least one violation (DESIGN.md): a method that
+    counts violated entries without listing one is refused as the method's fault."""
+    from qigraph.methods import Method, Outcome, register_method, unregister_method
+
+    register_method(Method("mute", lambda plant, structure, deltas, *, limit: Outcome(1, 1),
+                           ("thing", "things"), "counts without listing", needs_plant=True))
+    try:
+        problem = qg.load(EXAMPLE_1)
+        with pytest.raises(RuntimeError, match="'mute' found 1 violated entries but listed"):
+            qg.check(problem.plant, problem.structure, method="mute")
+        with pytest.raises(qg.InvalidInputError, match="a name not registered yet"):
+            register_method(Method("mute", lambda *a, **k: None, ("x", "x"), ""))
+    finally:
+        unregister_method("mute")
+    assert "mute" not in qg.METHODS
