@@ -28,8 +28,6 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
@@ -265,7 +263,9 @@ def _checked(fn, *args):
 
 def _pool(context: Context, pieces, *, on_result: Result, workers: int,
           describe_saved) -> None:
-    import multiprocessing
+    import multiprocessing  # here, not at import: 25 ms of every qigraph start-up
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     source = iter(pieces)
     redo: deque = deque()
