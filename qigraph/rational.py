@@ -536,32 +536,22 @@ _DIGIT_CAP = 18
 (their mantissas fit in int64)."""
 
 
-def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
-    r"""The exact values of a list of ints and float literals, vectorised: numerators
-    (object ints) over a common power of ten; None where a literal needs the general
-    path (underscores, ``inf``/``nan``, long mantissas, huge exponents).
+_DECIMALS_CHUNK = 1 << 16
+""":func:`_decimals` parses this many literals at a time (their columns stay in cache)."""
 
-    A float literal of a JSON or TOML file has already been checked by its parser, so
-    it is ``[-+]?d+(.d+)?([eE][-+]?d+)?``: its value is
-    :math:`\pm m \cdot 10^{t}` with :math:`m` the digits and :math:`t` the exponent less
-    the number of fraction digits.
-    """
-    texts = [x if isinstance(x, str) else str(x) for x in flat]
-    try:
-        raw = np.array(texts, dtype="S")
-    except UnicodeEncodeError:
-        return None
-    width = raw.dtype.itemsize
-    if width == 0 or width > 40:
-        return None
-    count = len(texts)
-    c = np.ascontiguousarray(raw.view(np.uint8).reshape(count, width).T)  # one row a column
+
+def _horner(chunk: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """The digits of a chunk of literals (rows of bytes, zero-padded): mantissa,
+    exponent, their digit counts, the fraction digits and the exponent's sign; None if a
+    byte is not of a decimal literal."""
+    count, width = chunk.shape
+    c = np.ascontiguousarray(chunk.T)  # one row a column
     digit = (c >= ord("0")) & (c <= ord("9"))
     is_e = (c == ord("e")) | (c == ord("E"))
     dot = c == ord(".")
     allowed = digit | is_e | dot | (c == ord("+")) | (c == ord("-")) | (c == 0)
     if not allowed.all():
-        return None  # underscores, inf, nan: the general path says what is wrong
+        return None
     # Horner over the columns: m <- 10 m + digit for the digits before the exponent,
     # e likewise after it; the fraction digits are the mantissa digits after the dot.
     m = np.zeros(count, dtype=np.int64)
@@ -585,6 +575,43 @@ def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
             minus_e |= is_e[j - 1] & (c[j] == ord("-"))
         seen_e |= is_e[j]
         seen_dot |= dot[j]
+    return m, e, mantissa_digits, exponent_digits, fraction_digits, minus_e
+
+
+def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
+    r"""The exact values of a list of ints and float literals, vectorised: numerators
+    (object ints) over a common power of ten; None where a literal needs the general
+    path (underscores, ``inf``/``nan``, long mantissas, huge exponents).
+
+    A float literal of a JSON or TOML file has already been checked by its parser, so
+    it is ``[-+]?d+(.d+)?([eE][-+]?d+)?``: its value is
+    :math:`\pm m \cdot 10^{t}` with :math:`m` the digits and :math:`t` the exponent less
+    the number of fraction digits.
+    """
+    try:
+        raw = np.array(flat, dtype="S")  # ints as their decimal text
+    except (UnicodeEncodeError, ValueError, OverflowError):
+        return None
+    width = raw.dtype.itemsize
+    if width == 0 or width > 40:
+        return None
+    count = len(flat)
+    bytes_ = raw.view(np.uint8).reshape(count, width)
+    m = np.empty(count, dtype=np.int64)
+    e = np.empty(count, dtype=np.int64)
+    mantissa_digits = np.empty(count, dtype=np.int64)
+    exponent_digits = np.empty(count, dtype=np.int64)
+    fraction_digits = np.empty(count, dtype=np.int64)
+    minus_e = np.empty(count, dtype=bool)
+    first = np.empty(count, dtype=np.uint8)
+    for lo in range(0, count, _DECIMALS_CHUNK):  # a chunk's columns stay in cache
+        hi = min(count, lo + _DECIMALS_CHUNK)
+        parts = _horner(bytes_[lo:hi])
+        if parts is None:
+            return None  # underscores, inf, nan: the general path says what is wrong
+        (m[lo:hi], e[lo:hi], mantissa_digits[lo:hi], exponent_digits[lo:hi],
+         fraction_digits[lo:hi], minus_e[lo:hi]) = parts
+        first[lo:hi] = bytes_[lo:hi, 0]
     if mantissa_digits.max(initial=0) > _DIGIT_CAP or \
             exponent_digits.max(initial=0) > len(str(MAX_EXPONENT)):
         return None
@@ -592,7 +619,7 @@ def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
     if np.abs(e).max(initial=0) > MAX_EXPONENT:
         return None
     t = e - fraction_digits
-    sign = np.where(c[0] == ord("-"), -1, 1)
+    sign = np.where(first == ord("-"), -1, 1)
     shift = int(max(0, -t.min(initial=0)))
     scale = t + shift  # numerator = m * 10^scale over 10^shift
     signed = sign * m

@@ -7,11 +7,13 @@ from fractions import Fraction
 import numpy as np
 import pytest
 import sympy
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qigraph.errors import InvalidInputError
 from qigraph.rational import as_fraction, as_rational_matrix, format_rational, show
+
+from .strategies import examples
 
 
 @pytest.mark.parametrize("value, expected", [
@@ -159,3 +161,25 @@ def test_a_number_beyond_max_digits_is_refused_with_a_short_message():
     assert "at most 10000 digits" in str(info.value) and len(str(info.value)) < 140
     with pytest.raises(InvalidInputError, match="at most 10000 digits"):
         as_rational_matrix([["1" * 10001]], key="A")
+
+
+@settings(max_examples=examples(40), deadline=None)
+@given(st.lists(st.one_of(
+    st.integers(-10 ** 12, 10 ** 12),
+    st.builds(lambda m, f, e: f"{m}.{f}e{e}", st.integers(-999, 999), st.integers(0, 99999),
+              st.integers(-30, 30)),
+    st.builds(lambda m, f: f"{m}.{f}", st.integers(-10 ** 6, 10 ** 6), st.integers(0, 10 ** 6))),
+    min_size=1, max_size=60), st.integers(1, 9))
+def test_vectorised_decimals_in_chunks_are_exact(values, chunk):
+    """The vectorised parse of ints and decimal literals, a few at a time, equals Fraction
+    of each text."""
+    from qigraph import rational
+
+    saved, rational._DECIMALS_CHUNK = rational._DECIMALS_CHUNK, chunk
+    try:
+        out = rational._decimals(values)
+    finally:
+        rational._DECIMALS_CHUNK = saved
+    assert out is not None
+    numerators, denominator = out
+    assert [Fraction(int(x), denominator) for x in numerators] == [Fraction(v) for v in values]
