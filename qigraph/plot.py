@@ -304,8 +304,12 @@ def graph(plant, structure, *, violation=None, ax=None, report=None,
     fig, ax = _axes(ax, figsize=(min(7.5 + 0.2 * N, 16), min(3.5 + 0.3 * (m + p), 10)))
     S = np.asarray(structure.stacked()[:m * N, :p * N], dtype=bool)
     info = np.argwhere(S)  # rows k*m + a, columns j*p + b
-    plant_edges = [(h - g - 1, int(d), h, int(c)) for g in range(N - 1)
-                   for c, d in np.argwhere(deltas[g]) for h in range(g + 1, N)]
+    if deltas.time_varying:  # Delta_{h,l} block by block
+        plant_edges = [(l, int(d), h, int(c)) for h in range(1, N) for l in range(h)  # noqa: E741
+                       for c, d in np.argwhere(deltas.block(h, l))]
+    else:
+        plant_edges = [(h - g - 1, int(d), h, int(c)) for g in range(N - 1)
+                       for c, d in np.argwhere(deltas[g]) for h in range(g + 1, N)]
     edges = len(info) + len(plant_edges)
     drawn, sparse = edges <= EDGE_DRAW_LIMIT, edges <= 200
     if drawn:
@@ -374,10 +378,11 @@ def graph(plant, structure, *, violation=None, ax=None, report=None,
     title = "\n".join(lines)
     ax.set_title(title, fontsize="medium")
     rest = (lambda count: "" if drawn else f" ({count} edges, too many to draw)")  # noqa: E731
+    delta = "Delta_{h,l}" if getattr(plant, "time_varying", False) else "Delta_{h-l-1}"
     handles = [Line2D([], [], color="#6baed6", lw=1.5, label="information y_j^b -> u_k^a "
                       f"(S_{{k,j}}(a,b) = 1){rest(len(info))}"),
                Line2D([], [], color="#fdae6b", lw=1.5, label="plant u_l^d -> y_h^c "
-                      f"(Delta_{{h-l-1}}(c,d) = 1){rest(len(plant_edges))}")]
+                      f"({delta}(c,d) = 1){rest(len(plant_edges))}")]
     if violation is not None:
         handles += [Line2D([], [], color="#08519c", lw=2.2, label="chain: information"),
                     Line2D([], [], color="#d94801", lw=2.2, label="chain: plant"),

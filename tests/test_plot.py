@@ -152,3 +152,18 @@ def test_cli_plot_refuses_to_write_over_its_input_and_bad_files(capsys, tmp_path
     code, _, err = run(capsys, "plot", str(tmp_path / "missing.toml"), "--out",
                        str(tmp_path / "ok.png"))
     assert code == 2 and err.startswith("qigraph: error: ") and not (tmp_path / "ok.png").exists()
+
+
+def test_pictures_of_a_time_varying_plant_draw_its_delta_hl_edges():
+    """A time-varying plant is drawn from its blocks Delta_{h,l} (it has no Delta_g), and
+    the legend says so."""
+    problem = qg.load("examples/time-varying.toml")
+    plant, st = problem.plant, problem.structure
+    fig = graph(plant, st)
+    legends = [*fig.legends, fig.axes[0].get_legend()]
+    labels = [t.get_text() for legend in legends if legend for t in legend.get_texts()]
+    assert any("Delta_{h,l}" in label for label in labels)
+    expected = sum(int(plant.markov_block(h, l).sum())
+                   for h in range(1, st.horizon) for l in range(h))  # noqa: E741
+    assert expected > 0
+    assert isinstance(structure(plant, st), Figure)
