@@ -264,7 +264,8 @@ def class_closure(plant: Plant, structure: InformationStructure) -> InformationS
     events again; any other class (``blocks`` and a user's class without a closure)
     becomes the fixpoint of :math:`\mathbf S \leftarrow \mathbf S +
     \mathbf S\boldsymbol\Delta\mathbf S` (:func:`qigraph.nearest.close_stacked`) as a
-    ``blocks`` structure.  The Markov patterns are exact.
+    ``blocks`` structure, as is every structure on a time-varying plant.  The Markov
+    patterns are exact.
 
     Examples
     --------
@@ -277,10 +278,11 @@ def class_closure(plant: Plant, structure: InformationStructure) -> InformationS
     N, m, p = structure.horizon, structure.inputs, structure.outputs
     kind = structure.kind
     deltas = plant.markov_patterns(max(N - 1, 0))
-    closure = class_closures().get(kind)
+    varying = plant.time_varying  # the in-class closures read Delta_g: blocks instead
+    closure = None if varying else class_closures().get(kind)
     if closure is not None:
         return closure(structure, deltas)
-    if kind in ("sensing", "sensing-communication"):
+    if kind in ("sensing", "sensing-communication") and not varying:
         return _sensing_closure(structure, deltas)
     S = close_stacked(structure.stacked(), deltas, horizon=N, inputs=m, outputs=p)
     out = InformationStructure.from_stacked(S, horizon=N, inputs=m, outputs=p)
