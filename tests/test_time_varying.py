@@ -147,7 +147,7 @@ def test_file_round_trip_keeps_the_lists():
         assert back.plant == plant and back.plant.listed("C") and not back.plant.listed("B")
 
 
-def test_corollary_refuses_and_solve_refuses():
+def test_corollary_refuses_a_time_varying_plant():
     plant = qg.Plant([[[0]], [[1]]], [[1]])
     with pytest.raises(qg.InvalidInputError, match="time-varying plant"):
         qg.check(plant, qg.delays([[1]], horizon=2), method="corollary")

@@ -48,6 +48,15 @@ from :math:`w_l` to :math:`x_k` or :math:`u_k`): block by block the quadratic fo
 :math:`\mathrm{vec}^\top (W \otimes \Sigma)\, \mathrm{vec}` of responses that are affine
 in :math:`q`.
 
+For a time-varying plant every recursion takes the matrices of its step:
+:math:`\lambda_{r,l} = A_{l+1}^\top \lambda_{r,l+1} + C_{l+1}^\top Q_{r,l+1}^\top`,
+:math:`\Phi_u[r, (l, \cdot)] = \lambda_{r,l}^\top D_l + Q_{r,l} H_l`,
+:math:`\Phi_x[k+1] = A_k \Phi_x[k] + B_k \Phi_u[k]` (with :math:`D_l` in column
+:math:`l`), :math:`\bar x_{k+1} = A_k \bar x_k + B_k v_k`, and the implicit entries of
+:math:`\mathbf Q` are grouped by their time :math:`j` as well (their equalities and their
+recovery use :math:`C_j` and :math:`A_j`).  A time-invariant plant is the same code with
+one matrix seen :math:`N` times (a broadcast view, no copy).
+
 This module imports numpy and scipy, not cvxpy.
 """
 
@@ -158,9 +167,12 @@ class _Block:
 
     def add_matrix(self, rows: np.ndarray, M, *, scale: float = 1.0,
                    col_offset: int = 0) -> None:
-        """Row ``rows[i]`` gets ``scale`` times row ``i`` of the sparse ``M``."""
+        """Row ``rows[i]`` gets ``scale`` (or ``scale[i]``) times row ``i`` of the sparse
+        ``M``."""
         coo = M.tocoo()
-        self.add(np.asarray(rows)[coo.row], coo.col + col_offset, scale * coo.data)
+        scale = np.asarray(scale, dtype=float)
+        self.add(np.asarray(rows)[coo.row], coo.col + col_offset,
+                 (scale[coo.row] if scale.ndim else scale) * coo.data)
 
     def take(self, rows: np.ndarray) -> _Block:
         """Rows ``rows`` only, renumbered in that order."""
@@ -196,11 +208,32 @@ class _Block:
                              shape=(self.count, cols))
 
 
-def _link(block: _Block, target: np.ndarray, source: np.ndarray, value: float, *,
+def _link(block: _Block, target: np.ndarray, source: np.ndarray, value, *,
           row_offset: int) -> None:
-    """Add ``value`` at (row of ``target``, ``source``) wherever both are present."""
-    keep = (target >= 0) & (source >= 0)
-    block.add(target[keep] - row_offset, source[keep], value)
+    """Add ``value`` (a number, or an array broadcast to ``target``'s shape: one per
+    time) at (row of ``target``, ``source``) wherever both are present and it is not
+    zero."""
+    value = np.broadcast_to(np.asarray(value, dtype=float), target.shape)
+    keep = (target >= 0) & (source >= 0) & (value != 0)
+    block.add(target[keep] - row_offset, source[keep], value[keep])
+
+
+def _stack(matrices: list[np.ndarray], varying: bool) -> np.ndarray:
+    """``(N, rows, cols)`` from one matrix per time: a read-only broadcast view of the
+    first for a time-invariant plant (they are all the same)."""
+    if varying:
+        return np.stack(matrices)
+    return np.broadcast_to(matrices[0], (len(matrices),) + matrices[0].shape)
+
+
+def _per_time_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    r"""``out[k, a, l] = X[k, a, l] @ Y[l]`` in boolean arithmetic, for ``X`` of shape
+    ``(N, m, N, c)`` and ``Y`` of shape ``(N, c, d)`` (the time :math:`l` of the
+    plant's matrix is the column block's)."""
+    N, m, L, c = X.shape
+    Z = np.matmul(X.transpose(2, 0, 1, 3).reshape(L, N * m, c).astype(np.int32),
+                  Y.astype(np.int32)) > 0
+    return Z.reshape(L, N, m, Y.shape[2]).transpose(1, 2, 0, 3)
 
 
 def directions(M: np.ndarray, *, symmetric: bool) -> list[tuple[np.ndarray, list]]:
@@ -271,14 +304,19 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     """
     import scipy.sparse as sp
 
+    from .stacked import sequence
+
     N, n, m, p, nw = horizon, plant.n, plant.m, plant.p, plant.nw
-    shapes = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (n, nw), "H": (p, nw)}
-    exact = {k: np.asarray(getattr(plant, k), dtype=object).reshape(v) for k, v in shapes.items()}
-    A, B, C, D, H = (_floats(exact[k]).reshape(shapes[k]) for k in "ABCDH")
+    varying = plant.time_varying
+    # every matrix at each time k < N, (N, rows, cols): the same one N times (a view,
+    # no copy) for a time-invariant plant; patterns exact per time
+    exact = {k: sequence(plant, k, N, exact=True) for k in "ABCDH"}
+    A, B, C, D, H = (_stack([_floats(M) for M in exact[k]], varying) for k in "ABCDH")
     dist = control.disturbance
     live = _live_disturbances(dist, nw)
-    Ap, Bp, Cp = (_pattern(exact[k]) for k in "ABC")
-    Dp, Hp = _pattern(exact["D"]) & live, _pattern(exact["H"]) & live  # w[e] fixed at 0
+    Ap, Bp, Cp = (_stack([_pattern(M) for M in exact[k]], varying) for k in "ABC")
+    Dp, Hp = (_stack([_pattern(M) & live for M in exact[k]], varying)  # w[e] fixed at 0
+              for k in "DH")
 
     # ---- patterns: which entries some Q in Sparse(S) can make nonzero ----
     Sb = np.asarray(S, dtype=bool)[:N * m, :N * p].reshape(N, m, N, p)  # k < N, j < N
@@ -286,15 +324,16 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     upto = np.arange(N)[None, :] <= np.arange(N)[:, None]  # [k, l]: l <= k
     lamP = np.zeros((N, m, N, n), dtype=bool)
     for l in range(N - 2, -1, -1):  # noqa: E741 - the paper's time index
-        step = _bool_product(lamP[:, :, l + 1], Ap) | _bool_product(Sb[:, :, l + 1], Cp)
+        step = (_bool_product(lamP[:, :, l + 1], Ap[l + 1])
+                | _bool_product(Sb[:, :, l + 1], Cp[l + 1]))
         lamP[:, :, l] = step & below[:, l, None, None]
-    uP = (_bool_product(lamP, Dp) | _bool_product(Sb, Hp)) & upto[:, None, :, None]
+    uP = (_per_time_product(lamP, Dp) | _per_time_product(Sb, Hp)) & upto[:, None, :, None]
     xP = np.zeros((N + 1, n, N, nw), dtype=bool)
     for k in range(N):  # x_{k+1} from x_k (A), u_k (B) and, in column l = k, w_k (D)
-        step = _bool_product(Ap, xP[k].reshape(n, N * nw))
-        step |= _bool_product(Bp, uP[k].reshape(m, N * nw))
+        step = _bool_product(Ap[k], xP[k].reshape(n, N * nw))
+        step |= _bool_product(Bp[k], uP[k].reshape(m, N * nw))
         step = step.reshape(n, N, nw)
-        step[:, k, :] |= Dp
+        step[:, k, :] |= Dp[k]
         xP[k + 1] = step
 
     # ---- the free entries of Q (those that some disturbance reaches) ----
@@ -303,8 +342,8 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     rows_q, cols_q = rows_q[inside], cols_q[inside]
     kq, aq = np.divmod(rows_q, m)
     jq, bq = np.divmod(cols_q, p)
-    through_c = Cp.any(axis=1)[bq] & (jq >= 1)
-    through_h = Hp.any(axis=1)[bq]
+    through_c = Cp.any(axis=2)[jq, bq] & (jq >= 1)
+    through_h = Hp.any(axis=2)[jq, bq]
     used = through_c | through_h
     if restriction is not None or explicit:
         used[:] = True  # the restriction's equalities speak of every free entry
@@ -338,11 +377,12 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     u_index = _columns(uP, 0)
     nu = int(uP.sum())
     expr = _Block(nu)
-    for i, e in zip(*np.nonzero(Dp), strict=True):
-        _link(expr, u_index[..., e], lam_col[..., i], D[i, e], row_offset=0)
-    for b, e in zip(*np.nonzero(Hp), strict=True):
+    for i, e in zip(*np.nonzero(Dp.any(axis=0)), strict=True):  # D_l in column l
+        _link(expr, u_index[..., e], lam_col[..., i], D[:, i, e][None, None, :],
+              row_offset=0)
+    for b, e in zip(*np.nonzero(Hp.any(axis=0)), strict=True):  # H_j, j = l
         sel = np.flatnonzero(bq == b)
-        _link(expr, u_index[kq[sel], aq[sel], jq[sel], e], qs.start + sel, H[b, e],
+        _link(expr, u_index[kq[sel], aq[sel], jq[sel], e], qs.start + sel, H[jq[sel], b, e],
               row_offset=0)
     expr = expr.matrix(end).tocsr()
     terms = np.diff(expr.indptr)
@@ -365,18 +405,22 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     equalities.append(blk)
     # (lambda) lambda_{r,l} - A^T lambda_{r,l+1} - C_E^T q_E lies in the range of C_I^T,
     # the columns of the implicit entries: nu^T (...) = 0 for nu in the null space of C_I
-    groups = _implicit_groups(impl, N=N, m=m)
+    # (a time-varying plant: grouped by j too, for C_j and A_j)
+    groups = _implicit_groups(impl, N=N, m=m, by_time=varying)
     recovery = []
     for key, (ks_, as_, js_) in groups.items():
-        hidden = np.frombuffer(key, dtype=bool)  # the implicit outputs b of these (k, a, j)
+        hidden = np.frombuffer(key, dtype=bool)[:p]  # the implicit outputs b of (k, a, j)
+        t = int(js_[0])  # the group's j (every j is alike for a time-invariant plant)
+        Aj, Cj = A[t], C[t]
         if hidden.any():
-            recovery.append((ks_, as_, js_, np.flatnonzero(hidden), np.linalg.pinv(C[hidden].T)))
-            Nf = _floats(_null_space(exact["C"][hidden])).reshape(-1, n)
+            recovery.append((ks_, as_, js_, np.flatnonzero(hidden), np.linalg.pinv(Cj[hidden].T),
+                             Aj, Cj))
+            Nf = _floats(_null_space(exact["C"][t][hidden])).reshape(-1, n)
         else:
             Nf = np.eye(n)
         if Nf.shape[0] == 0:  # C_I^T spans R^n: nothing to require
             continue
-        NAt, NCt = Nf @ A.T, Nf @ C.T
+        NAt, NCt = Nf @ Aj.T, Nf @ Cj.T
         rows_each = Nf.shape[0]
         blk = _Block(ks_.size * rows_each)
         base = np.arange(ks_.size) * rows_each
@@ -390,28 +434,32 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     # (Phi_x) x[k] - A x[k-1] - B Phi_u[k-1] = D[:, e] in column l = k - 1
     blk = _Block(px.stop - px.start)
     blk.add(np.arange(blk.count), px.start + np.arange(blk.count), 1.0)
-    for i, ip in zip(*np.nonzero(Ap), strict=True):
-        _link(blk, x_col[1:, i], x_col[:-1, ip], -A[i, ip], row_offset=px.start)
-    for i, a in zip(*np.nonzero(Bp), strict=True):
+    for i, ip in zip(*np.nonzero(Ap.any(axis=0)), strict=True):  # A_k: x_{k+1} from x_k
+        _link(blk, x_col[1:, i], x_col[:-1, ip], -A[:, i, ip][:, None, None],
+              row_offset=px.start)
+    for i, a in zip(*np.nonzero(Bp.any(axis=0)), strict=True):
         target, source = x_col[1:, i], u_index[:, a]
-        keep = (target >= 0) & (source >= 0)
-        blk.add_matrix(target[keep] - px.start, Mu[source[keep]], scale=-B[i, a])
+        scale = np.broadcast_to(-B[:, i, a][:, None, None], target.shape)
+        keep = (target >= 0) & (source >= 0) & (scale != 0)
+        blk.add_matrix(target[keep] - px.start, Mu[source[keep]], scale=scale[keep])
     for k in range(N):
         cols = x_col[k + 1, :, k, :]
         keep = cols >= 0
-        blk.rhs[cols[keep] - px.start] = D[keep]
+        blk.rhs[cols[keep] - px.start] = D[k][keep]
     equalities.append(blk)
     # (xbar) xbar_{k+1} - A xbar_k - B v_k = 0, with A x0 on the right for k = 0
     x0 = _floats(control.x0)
     blk = _Block(n * N)
     blk.add(np.arange(n * N), xs.start + np.arange(n * N), 1.0)
     ks = np.arange(1, N)
-    for i, ip in zip(*np.nonzero(Ap), strict=True):
-        blk.add(ks * n + i, xs.start + (ks - 1) * n + ip, -A[i, ip])
+    for i, ip in zip(*np.nonzero(Ap.any(axis=0)), strict=True):
+        at = ks[Ap[ks, i, ip]]
+        blk.add(at * n + i, xs.start + (at - 1) * n + ip, -A[at, i, ip])
     ks = np.arange(N)
-    for i, a in zip(*np.nonzero(Bp), strict=True):
-        blk.add(ks * n + i, vs.start + ks * m + a, -B[i, a])
-    blk.rhs[:n] = A @ x0
+    for i, a in zip(*np.nonzero(Bp.any(axis=0)), strict=True):
+        at = ks[Bp[ks, i, a]]
+        blk.add(at * n + i, vs.start + at * m + a, -B[at, i, a])
+    blk.rhs[:n] = A[0] @ x0
     equalities.append(blk)
 
     # ---- coefficients of the robust rows, once per direction and time ----
@@ -536,7 +584,7 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
               "supports": sup.stop - sup.start, "equalities": A_eq.shape[0],
               "inequalities": A_in.shape[0]}
     rec = _Recovery(shape=(m * (N + 1), p * (N + 1)), entries=entries, q=qs, lam=ls,
-                    lamP=lamP, A=A, C=C, q_pos=q_pos, groups=tuple(recovery), m=m, p=p)
+                    lamP=lamP, q_pos=q_pos, groups=tuple(recovery), m=m, p=p)
     return Formulation(size=size, segments=segments, entries=entries, P=P,
                        constant=constant, A_eq=A_eq, b_eq=b_eq, A_in=A_in, b_in=b_in,
                        robust_rows=robust_index.size, cones=cones, counts=counts, recovery=rec,
@@ -646,14 +694,17 @@ def _pair_add(block: _Block, rows: np.ndarray, cols: np.ndarray, value: float) -
     block.add(rows[keep], cols[keep], value)
 
 
-def _implicit_groups(impl: np.ndarray, *, N: int, m: int) -> dict:
+def _implicit_groups(impl: np.ndarray, *, N: int, m: int, by_time: bool = False) -> dict:
     r"""The triples :math:`(k, a, j)`, :math:`1 \le j \le k < N`, grouped by the set of
-    outputs :math:`b` whose entry :math:`Q_{(k,a),(j,b)}` is implicit: ``{bytes of the
-    boolean mask: (k, a, j) arrays}``."""
+    outputs :math:`b` whose entry :math:`Q_{(k,a),(j,b)}` is implicit (and by :math:`j`
+    when ``by_time``: a time-varying plant's :math:`C_j`, :math:`A_j`): ``{bytes of the
+    boolean mask, then j's one-hot when by_time: (k, a, j) arrays}``."""
     ks, as_, js = np.nonzero(np.broadcast_to(
         (np.arange(N)[None, :] <= np.arange(N)[:, None])[:, None, :]
         & (np.arange(N) >= 1)[None, None, :], (N, m, N)))
     masks = impl[ks, as_, js]
+    if by_time:
+        masks = np.hstack([masks, np.eye(N, dtype=bool)[js]])
     keys, inverse = np.unique(masks, axis=0, return_inverse=True)
     inverse = np.asarray(inverse).ravel()
     return {keys[g].tobytes(): (ks[inverse == g], as_[inverse == g], js[inverse == g])
@@ -706,8 +757,6 @@ class _Recovery:
     q: slice
     lam: slice
     lamP: np.ndarray
-    A: np.ndarray
-    C: np.ndarray
     q_pos: np.ndarray
     groups: tuple
     m: int
@@ -723,8 +772,8 @@ class _Recovery:
         q_full = np.zeros(self.q_pos.shape)
         has = self.q_pos >= 0
         q_full[has] = z[self.q_pos[has]]
-        for ks, as_, js, hidden, pinv in self.groups:  # j <= k < N, so lambda_{r,j} exists
-            rho = lam[ks, as_, js - 1] - lam[ks, as_, js] @ self.A - q_full[ks, as_, js] @ self.C
+        for ks, as_, js, hidden, pinv, A, C in self.groups:  # j <= k < N: lambda_{r,j} exists
+            rho = lam[ks, as_, js - 1] - lam[ks, as_, js] @ A - q_full[ks, as_, js] @ C
             out[(ks * self.m + as_)[:, None], (js * self.p)[:, None] + hidden[None, :]] = \
                 rho @ pinv.T
         return out

@@ -507,11 +507,6 @@ def _check_arguments(problem, *, solver, relax, restrict, samples, rng, all_vert
     if problem.control is None:
         raise InvalidInputError("control", expected="a [control] section (Problem 2's data)",
                                 found="nothing (missing)")
-    if problem.plant.time_varying:
-        raise InvalidInputError(
-            "plant", expected="a time-invariant plant for solve (Problem 2's formulation "
-            "for time-varying plants is not built; check, certify, explain and closure take "
-            "them)", found=f"a time-varying plant (lists of {problem.plant.horizon} matrices)")
     if not isinstance(solver, str):
         raise InvalidInputError("solver", expected="a cvxpy solver name (one of "
                                 + ", ".join(cp.installed_solvers()) + ")",

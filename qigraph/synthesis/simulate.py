@@ -1,5 +1,6 @@
 r"""The closed loop :math:`u_k = \sum_{j \le k} L_{k,j} y_j + g_k` simulated step by step
-on the plant (not through the stacked matrices), and its worst constraint slack.
+on the plant (not through the stacked matrices; a time-varying plant with its
+:math:`A_k, B_k, C_k, D_k, H_k` at each time), and its worst constraint slack.
 
 The slack of a row is :math:`b - U x_k - V u_k` (or :math:`z - R x_N`): nonnegative
 means the constraint holds.  The worst slack is taken over sampled disturbance
@@ -93,23 +94,24 @@ def closed_loop(plant, control, *, L: np.ndarray, g: np.ndarray, w: np.ndarray,
         Row :math:`k s + i` is row :math:`i` of :math:`U x_k + V u_k \le b`, row
         :math:`N s + i` row :math:`i` of :math:`R x_N \le z`.
     """
+    from .stacked import sequence
+
     n, m, p, nw = plant.n, plant.m, plant.p, plant.nw
-    A, B, C = (getattr(plant, k).astype(float) for k in "ABC")
-    D, H = plant.D.astype(float).reshape(n, nw), plant.H.astype(float).reshape(p, nw)
     U = control.U.astype(float).reshape(control.s, n)
     V, b = control.V.astype(float).reshape(control.s, m), control.b.astype(float)
     R, z = control.R.astype(float).reshape(control.r, n), control.z.astype(float)
     count, N = w.shape[:2]
     w = w.reshape(count, N, nw)
+    A, B, C, D, H = (sequence(plant, k, N) for k in "ABCDH")  # at each time k < N
     x = np.empty((count, N + 1, n))
     u = np.empty((count, N, m))
     y = np.empty((count, N, p))
     x[:, 0] = control.x0.astype(float) if x0 is None else x0
     for k in range(N):
-        y[:, k] = x[:, k] @ C.T + w[:, k] @ H.T
+        y[:, k] = x[:, k] @ C[k].T + w[:, k] @ H[k].T
         Lk = L[k * m:(k + 1) * m, :(k + 1) * p]
         u[:, k] = y[:, :k + 1].reshape(count, -1) @ Lk.T + g[k * m:(k + 1) * m]
-        x[:, k + 1] = x[:, k] @ A.T + u[:, k] @ B.T + w[:, k] @ D.T
+        x[:, k + 1] = x[:, k] @ A[k].T + u[:, k] @ B[k].T + w[:, k] @ D[k].T
     slack = np.concatenate(
         [(b - x[:, :N] @ U.T - u @ V.T).reshape(count, -1), z - x[:, N] @ R.T], axis=1)
     return ClosedLoop(x=x, u=u, slack=slack)

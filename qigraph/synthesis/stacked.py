@@ -11,7 +11,12 @@ r"""The stacked matrices of the paper's appendix, exactly.
 
 so that the constraints read :math:`F \mathbf u + G \mathbf w \le c`.  Every matrix is
 built block by block from the powers :math:`A^g` (no product of stacked matrices is
-formed): exactly, as numpy object arrays of Fractions, when an attribute is first read;
+formed), or for a time-varying plant from the transitions :math:`\Phi(k, j) = A_{k-1}
+\cdots A_j` (block :math:`(k, j)` of :math:`\mathbf B` is :math:`\Phi(k, j+1) B_j`, of
+:math:`\mathbf C` the diagonal :math:`C_k`; there is no :math:`C_N` or :math:`H_N`, so
+block row :math:`N` of :math:`\mathbf C`, :math:`\mathbf H`, :math:`\mathbf P` and
+:math:`\mathbf{CB}` is zero, as in :meth:`qigraph.Plant.stacked_cb`: no controller
+reads :math:`y_N`): exactly, as numpy object arrays of Fractions, when an attribute is first read;
 in floating point by :meth:`Stacked.numeric`, which the solver's checks use, by the same
 construction on float copies of the data (so that a large problem never builds
 hundreds of thousands of Fractions it does not need).  Vectors :math:`\mathbf u,
@@ -26,7 +31,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 
-__all__ = ["Stacked"]
+__all__ = ["Stacked", "sequence"]
 
 NAMES = ("A", "E", "B", "E_D", "C", "H", "U", "V", "F", "G", "c", "P", "CB", "CA")
 """The stacked matrices, as attributes of :class:`Stacked`."""
@@ -77,7 +82,7 @@ class Stacked:
     def __getattr__(self, name: str):
         if name in NAMES:  # computed on first use
             if self.__dict__.get("_exact") is None:
-                self._exact = _build(self.plant, self.control, self.horizon, exact=True)
+                self._exact = _build_any(self.plant, self.control, self.horizon, exact=True)
             return self._exact[name]
         raise AttributeError(name)
 
@@ -88,7 +93,8 @@ class Stacked:
         Raises
         ------
         InvalidInputError
-            When an entry is beyond floating-point range (powers of :math:`A`).
+            When an entry is beyond floating-point range (powers of :math:`A`, or
+            products of the :math:`A_k`).
         """
         if name not in NAMES:
             raise InvalidInputError("name", expected="one of " + ", ".join(NAMES),
@@ -107,7 +113,8 @@ class Stacked:
                 with warnings.catch_warnings():  # an overflow is refused below
                     warnings.simplefilter("ignore", RuntimeWarning)
                     try:
-                        out = _build(self.plant, self.control, self.horizon, exact=False)
+                        out = _build_any(self.plant, self.control, self.horizon,
+                                         exact=False)
                     except OverflowError:  # a number of the data beyond floating point
                         raise InvalidInputError(
                             "plant", expected="numbers within floating-point range (|x| <= "
@@ -119,12 +126,114 @@ class Stacked:
         if not np.isfinite(out).all():
             raise InvalidInputError(
                 "plant", expected="stacked matrices within floating-point range (|x| <= "
-                "1.8e308) for the solver", found=f"an entry of {name} (powers of A up to "
-                f"A^{self.horizon}) beyond it")
+                "1.8e308) for the solver", found=f"an entry of {name} (" + (
+                    "products of the A_k" if self.plant.time_varying else
+                    f"powers of A up to A^{self.horizon}") + ") beyond it")
         return out
 
     def __repr__(self) -> str:
         return f"Stacked(horizon={self.horizon}, rows={self.rows})"
+
+
+def sequence(plant, name: str, horizon: int, *, exact: bool = False) -> list[np.ndarray]:
+    """The plant's matrix ``name`` at each time :math:`k = 0..N-1` (the same array
+    ``N`` times for a matrix that is not a list), as Fractions (``exact``) or floats, in
+    its full 2-D shape (also with no disturbance).
+
+    Examples
+    --------
+    >>> import qigraph as qg
+    >>> plant = qg.Plant([[[1]], [["1/2"]]], [[3]])
+    >>> [M.tolist() for M in sequence(plant, "A", 2)], sequence(plant, "B", 2, exact=True)[1]
+    ([[[1.0]], [[0.5]]], array([[Fraction(3, 1)]], dtype=object))
+    """
+    shapes = {"A": (plant.n, plant.n), "B": (plant.n, plant.m), "C": (plant.p, plant.n),
+              "D": (plant.n, plant.nw), "H": (plant.p, plant.nw)}
+    value = getattr(plant, name)
+    listed = plant.listed(name)
+
+    def conv(M):
+        M = np.asarray(M, dtype=object).reshape(shapes[name])
+        return M if exact else M.astype(float)
+    if not listed:
+        one = conv(value)
+        return [one] * horizon
+    return [conv(M) for M in value]
+
+
+def _build_any(plant, control, N: int, *, exact: bool) -> dict[str, np.ndarray]:
+    if plant.time_varying:
+        return _build_time_varying(plant, control, N, exact=exact)
+    return _build(plant, control, N, exact=exact)
+
+
+def _build_time_varying(plant, control, N: int, *, exact: bool) -> dict[str, np.ndarray]:
+    r"""The stacked matrices of a time-varying plant from the transitions
+    :math:`\Phi(k, j+1) X_j`, column block by column block (block row :math:`N` of
+    :math:`\mathbf C`, :math:`\mathbf H` zero)."""
+    n, m, p, nw = plant.n, plant.m, plant.p, plant.nw
+    s, r = control.s, control.r
+    zeros = _zeros if exact else (lambda rows, cols: np.zeros((rows, cols)))  # noqa: E731
+    if exact:
+        conv = lambda M: np.asarray(M, dtype=object)  # noqa: E731
+        eye = np.array(_identity(n), dtype=object)
+    else:
+        conv = lambda M: np.asarray(M, dtype=object).astype(float)  # noqa: E731
+        eye = np.eye(n)
+    A, B, C, D, H = (sequence(plant, k, N, exact=exact) for k in "ABCDH")
+    U, V = conv(control.U).reshape(s, n), conv(control.V).reshape(s, m)
+    R = conv(control.R).reshape(r, n)
+    b, z, x0 = conv(control.b), conv(control.z), conv(control.x0)
+    rows = N * s + r
+
+    def row_map(k: int, X: np.ndarray) -> np.ndarray:
+        """The constraint rows of time k applied to a state block X."""
+        return U.dot(X) if k < N else R.dot(X)
+
+    def rows_of(k: int) -> slice:
+        return slice(k * s, (k + 1) * s) if k < N else slice(N * s, rows)
+
+    E, EB, ED = (zeros(n * (N + 1), c * (N + 1)) for c in (n, m, nw))
+    Cs, Hs = zeros(p * (N + 1), n * (N + 1)), zeros(p * (N + 1), nw * (N + 1))
+    F, G = zeros(rows, m * (N + 1)), zeros(rows, nw * (N + 1))
+    P, CB = zeros(p * (N + 1), nw * (N + 1)), zeros(p * (N + 1), m * (N + 1))
+    Us, Vs = zeros(rows, n * (N + 1)), zeros(rows, m * (N + 1))
+    for k in range(N):
+        Cs[k * p:(k + 1) * p, k * n:(k + 1) * n] = C[k]
+        Hs[k * p:(k + 1) * p, k * nw:(k + 1) * nw] = H[k]
+        P[k * p:(k + 1) * p, k * nw:(k + 1) * nw] = H[k]
+        Us[k * s:(k + 1) * s, k * n:(k + 1) * n] = U
+        Vs[k * s:(k + 1) * s, k * m:(k + 1) * m] = V
+        F[k * s:(k + 1) * s, k * m:(k + 1) * m] = V
+    Us[N * s:, N * n:] = R
+    for j in range(N):  # Phi(k, j+1) times I, B_j, D_j for k = j+1..N
+        X, XB, XD = eye, B[j], D[j]
+        for k in range(j + 1, N + 1):
+            if k > j + 1:
+                X, XB, XD = A[k - 1].dot(X), A[k - 1].dot(XB), A[k - 1].dot(XD)
+            E[k * n:(k + 1) * n, j * n:(j + 1) * n] = X
+            EB[k * n:(k + 1) * n, j * m:(j + 1) * m] = XB
+            ED[k * n:(k + 1) * n, j * nw:(j + 1) * nw] = XD
+            F[rows_of(k), j * m:(j + 1) * m] = row_map(k, XB)
+            G[rows_of(k), j * nw:(j + 1) * nw] = row_map(k, XD)
+            if k < N:
+                if not exact:
+                    CB[k * p:(k + 1) * p, j * m:(j + 1) * m] = C[k].dot(XB)
+                P[k * p:(k + 1) * p, j * nw:(j + 1) * nw] = C[k].dot(XD)
+    if exact:  # the one exact source of CB
+        CB = plant.stacked_cb(N)
+    states = [eye]
+    for k in range(N):
+        states.append(A[k].dot(states[-1]))
+    c = np.concatenate([b - U.dot(states[k].dot(x0)) for k in range(N)]
+                       + [z - R.dot(states[N].dot(x0))])
+    CA = np.concatenate([C[k].dot(states[k].dot(x0)) for k in range(N)]
+                        + [zeros(p, 1)[:, 0]])
+    out = {"A": np.vstack(states), "E": E, "B": EB, "E_D": ED, "C": Cs, "H": Hs, "U": Us,
+           "V": Vs, "F": F, "G": G, "c": c, "P": P, "CB": CB, "CA": CA}
+    for M in out.values():
+        M.flags.writeable = False
+    return out
 
 
 def _build(plant, control, N: int, *, exact: bool) -> dict[str, np.ndarray]:
