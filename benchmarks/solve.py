@@ -13,6 +13,9 @@ weight 1/10).  The first input bounds and the terminal bounds are active at the 
   its timings split into build, solve (cvxpy and Clarabel, summed over the rounds) and
   check;
 * ``all-rows``: the same with ``rows="all"``: every robust row in one program;
+* ``time-varying``: the same as ``qigraph`` on the same chain given as a time-varying
+  plant (``A`` and ``B`` lists of N equal matrices): the per-time path of the stacked
+  matrices, the formulation and the closed-loop check, on the same program;
 * ``explicit``: the same sparse program with every free entry of Q a variable (the
   ``explicit=True`` form), solved by cvxpy and Clarabel;
 * ``straightforward``: Q a full m(N+1) x p(N+1) variable with ``Q = 0`` outside S as
@@ -101,9 +104,13 @@ def one(method: str, n: int, N: int, umax: str) -> dict:
     start = time.perf_counter()
     problem = chain_problem(n, N, umax)
     peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # noqa: E731 MB
-    if method in ("qigraph", "all-rows"):
+    if method == "time-varying":
+        plant = problem.plant
+        problem = qg.Problem(qg.Plant([plant.A] * N, [plant.B] * N), problem.structure,
+                             control=problem.control)
+    if method in ("qigraph", "all-rows", "time-varying"):
         r = qg.solve(problem, samples=1000, rng=0,
-                     rows="auto" if method == "qigraph" else "all")
+                     rows="all" if method == "all-rows" else "auto")
         return {"build": r.build_seconds, "solve": r.solve_seconds, "check": r.check_seconds,
                 "total": time.perf_counter() - start, "cost": r.cost, "status": r.status,
                 "verified": r.verified, "variables": r.variables, "rss_mb": peak(),
@@ -155,7 +162,7 @@ def main() -> None:
                         help="sizes n x N (default: the table of the docs)")
     parser.add_argument("--methods", nargs="+", default=["qigraph", "all-rows", "explicit",
                                                          "straightforward"],
-                        help="qigraph, all-rows, explicit, straightforward")
+                        help="qigraph, all-rows, time-varying, explicit, straightforward")
     parser.add_argument("--repeat", type=int, default=1, help="runs of qigraph per case")
     parser.add_argument("--memory", type=float, default=4.0,
                         help="GB of address space for the straightforward formulation")
@@ -182,7 +189,7 @@ def main() -> None:
         n, N = map(int, case.lower().split("x"))
         reference = None
         for method in args.methods:
-            runs = args.repeat if method in ("qigraph", "all-rows") else 1
+            runs = args.repeat if method in ("qigraph", "all-rows", "time-varying") else 1
             for _ in range(runs):
                 r = measure(method, n, N, umax=args.umax, memory_gb=args.memory,
                             timeout=args.timeout)

@@ -145,6 +145,7 @@ EXAMPLE_VERDICTS = [
     ("synthesis-not-qi.toml", False, False),
     ("synthesis-expected-cost.toml", False, False),
     ("time-varying.toml", True, True),
+    ("time-varying-solve.toml", True, True),
 ]
 """Every bundled example with its verdict in exact and in structural arithmetic."""
 

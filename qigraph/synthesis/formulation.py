@@ -218,12 +218,14 @@ def _link(block: _Block, target: np.ndarray, source: np.ndarray, value, *,
     block.add(target[keep] - row_offset, source[keep], value[keep])
 
 
-def _stack(matrices: list[np.ndarray], varying: bool) -> np.ndarray:
-    """``(N, rows, cols)`` from one matrix per time: a read-only broadcast view of the
-    first for a time-invariant plant (they are all the same)."""
+def _stack(matrices: list[np.ndarray], convert, *, varying: bool) -> np.ndarray:
+    """``(N, rows, cols)``: ``convert`` of the matrix of each time, or for a
+    time-invariant plant (every matrix the same) of the first only, as a read-only
+    broadcast view."""
     if varying:
-        return np.stack(matrices)
-    return np.broadcast_to(matrices[0], (len(matrices),) + matrices[0].shape)
+        return np.stack([convert(M) for M in matrices])
+    one = convert(matrices[0])
+    return np.broadcast_to(one, (len(matrices),) + one.shape)
 
 
 def _per_time_product(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -311,11 +313,11 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     # every matrix at each time k < N, (N, rows, cols): the same one N times (a view,
     # no copy) for a time-invariant plant; patterns exact per time
     exact = {k: sequence(plant, k, N, exact=True) for k in "ABCDH"}
-    A, B, C, D, H = (_stack([_floats(M) for M in exact[k]], varying) for k in "ABCDH")
+    A, B, C, D, H = (_stack(exact[k], _floats, varying=varying) for k in "ABCDH")
     dist = control.disturbance
     live = _live_disturbances(dist, nw)
-    Ap, Bp, Cp = (_stack([_pattern(M) for M in exact[k]], varying) for k in "ABC")
-    Dp, Hp = (_stack([_pattern(M) & live for M in exact[k]], varying)  # w[e] fixed at 0
+    Ap, Bp, Cp = (_stack(exact[k], _pattern, varying=varying) for k in "ABC")
+    Dp, Hp = (_stack(exact[k], lambda M: _pattern(M) & live, varying=varying)  # w[e] = 0
               for k in "DH")
 
     # ---- patterns: which entries some Q in Sparse(S) can make nonzero ----

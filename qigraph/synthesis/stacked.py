@@ -16,8 +16,8 @@ formed), or for a time-varying plant from the transitions :math:`\Phi(k, j) = A_
 :math:`\mathbf C` the diagonal :math:`C_k`; there is no :math:`C_N` or :math:`H_N`, so
 block row :math:`N` of :math:`\mathbf C`, :math:`\mathbf H`, :math:`\mathbf P` and
 :math:`\mathbf{CB}` is zero, as in :meth:`qigraph.Plant.stacked_cb`: no controller
-reads :math:`y_N`): exactly, as numpy object arrays of Fractions, when an attribute is first read;
-in floating point by :meth:`Stacked.numeric`, which the solver's checks use, by the same
+reads :math:`y_N`): exactly, as numpy object arrays of Fractions, when an attribute is
+first read; in floating point by :meth:`Stacked.numeric`, which the solver's checks use, by the same
 construction on float copies of the data (so that a large problem never builds
 hundreds of thousands of Fractions it does not need).  Vectors :math:`\mathbf u,
 \mathbf w` carry the paper's zero last block.
