@@ -105,9 +105,12 @@ def dense_cost(problem) -> tuple[str, float]:
     return prob.status, prob.value
 
 
-def varying_problem(seed: int, *, covariance: bool = False) -> qg.Problem:
-    """A small truly time-varying plant (every matrix a list, H != 0, D != I, n_w != n)
-    with a QI structure (the closure of local sensing) and box constraints."""
+def varying_problem(seed: int, *, covariance: bool = False, lists: str = "ABCDH",
+                    noise: bool = True) -> qg.Problem:
+    """A small truly time-varying plant (the matrices named in ``lists`` lists, the
+    others those of time 0; H != 0, D != I, n_w != n) with a QI structure (the closure of
+    local sensing) and box constraints; without ``noise``, H = 0, so that every free entry
+    of Q acts through C alone and is carried by the adjoint (implicit)."""
     rng = np.random.default_rng(seed)
     N, n, m, p, nw = 3, 2, 2, 2, 1
     frac = lambda a: [[f"{int(x)}/4" for x in row] for row in a]  # noqa: E731
@@ -115,8 +118,10 @@ def varying_problem(seed: int, *, covariance: bool = False) -> qg.Problem:
     B = [frac(rng.integers(-4, 5, (n, m)) + 4 * np.eye(n, m, dtype=int)) for _ in range(N)]
     C = [frac(rng.integers(-4, 5, (p, n)) + 4 * np.eye(p, n, dtype=int)) for _ in range(N)]
     D = [frac(rng.integers(-4, 5, (n, nw))) for _ in range(N)]
-    H = [frac(rng.integers(-2, 3, (p, nw))) for _ in range(N)]
-    plant = qg.Plant(A, B, C, D=D, H=H)
+    H = [frac(rng.integers(-2, 3, (p, nw)) * noise) for _ in range(N)]
+    given = {k: M if k in lists else M[0] for k, M in
+             zip("ABCDH", (A, B, C, D, H), strict=True)}
+    plant = qg.Plant(given["A"], given["B"], given["C"], D=given["D"], H=given["H"])
     structure = qg.nearest.closure(plant, qg.sensing([[1, 0], [0, 1]], horizon=N))
     control = Control(x0=[1, "-1/2"], **box_constraints(n=n, m=m, x=3, u=1, terminal="3/2"),
                       disturbance=Disturbance.box("1/5"),
@@ -150,9 +155,11 @@ def test_equal_matrices_give_the_time_invariant_optimum_and_controller(name):
         assert b.expected.value == pytest.approx(a.expected.value, rel=1e-9)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_optimum_matches_a_dense_formulation_from_simulated_maps(seed):
-    problem = varying_problem(seed)
+@pytest.mark.parametrize("seed, lists", [(0, "ABCDH"), (1, "ABCDH"), (2, "ABCDH"),
+                                         (3, "A"), (4, "C"), (5, "BDH")])
+def test_optimum_matches_a_dense_formulation_from_simulated_maps(seed, lists):
+    problem = varying_problem(seed, lists=lists)
+    assert problem.plant.time_varying
     result = qg.solve(problem, samples=200, rng=seed)
     status, value = dense_cost(problem)
     assert result.status == status == "optimal"
@@ -160,8 +167,12 @@ def test_optimum_matches_a_dense_formulation_from_simulated_maps(seed):
     assert result.verified and result.slack.worst >= -1e-6 and result.slack.vertices == 8
 
 
-def test_expected_cost_matches_the_dense_formulation():
-    problem = varying_problem(0, covariance=True)
+@pytest.mark.parametrize("noise", [True, False])
+def test_expected_cost_matches_the_dense_formulation(noise):
+    """E[J] of the returned (L, g), from its simulated impulse responses, is the
+    programmed one: the entries of Q recovered from the adjoint (with C_j, A_j) are
+    right."""
+    problem = varying_problem(0, covariance=True, noise=noise)
     result = qg.solve(problem, samples=200, rng=0)
     status, value = dense_cost(problem)
     assert result.status == status == "optimal" and result.verified

@@ -52,9 +52,10 @@ For a time-varying plant every recursion takes the matrices of its step:
 :math:`\lambda_{r,l} = A_{l+1}^\top \lambda_{r,l+1} + C_{l+1}^\top Q_{r,l+1}^\top`,
 :math:`\Phi_u[r, (l, \cdot)] = \lambda_{r,l}^\top D_l + Q_{r,l} H_l`,
 :math:`\Phi_x[k+1] = A_k \Phi_x[k] + B_k \Phi_u[k]` (with :math:`D_l` in column
-:math:`l`), :math:`\bar x_{k+1} = A_k \bar x_k + B_k v_k`, and the implicit entries of
-:math:`\mathbf Q` are grouped by their time :math:`j` as well (their equalities and their
-recovery use :math:`C_j` and :math:`A_j`).  A time-invariant plant is the same code with
+:math:`l`), :math:`\bar x_{k+1} = A_k \bar x_k + B_k v_k`; the equalities of the implicit
+entries of :math:`\mathbf Q` at time :math:`j` (and their recovery) use :math:`C_j` and
+:math:`A_j`, so they are grouped by :math:`j` as well when :math:`C` varies (its null
+space), while a varying :math:`A_j` only gives each member its own coefficients.  A time-invariant plant is the same code with
 one matrix seen :math:`N` times (a broadcast view, no copy).
 
 This module imports numpy and scipy, not cvxpy.
@@ -407,29 +408,37 @@ def formulate(plant, control, S: np.ndarray, *, horizon: int, covariance=None,
     equalities.append(blk)
     # (lambda) lambda_{r,l} - A^T lambda_{r,l+1} - C_E^T q_E lies in the range of C_I^T,
     # the columns of the implicit entries: nu^T (...) = 0 for nu in the null space of C_I
-    # (a time-varying plant: grouped by j too, for C_j and A_j)
-    groups = _implicit_groups(impl, N=N, m=m, by_time=varying)
+    # (a time-varying C: grouped by j too, for the null space of C_j; a time-varying A
+    # gives each member its own A_j)
+    groups = _implicit_groups(impl, N=N, m=m, by_time=plant.listed("C"))
+    a_varies = plant.listed("A")
     recovery = []
     for key, (ks_, as_, js_) in groups.items():
         hidden = np.frombuffer(key, dtype=bool)[:p]  # the implicit outputs b of (k, a, j)
-        t = int(js_[0])  # the group's j (every j is alike for a time-invariant plant)
-        Aj, Cj = A[t], C[t]
+        t = int(js_[0])  # the group's j: its C_j is every member's
+        Cj = C[t]
         if hidden.any():
             recovery.append((ks_, as_, js_, np.flatnonzero(hidden), np.linalg.pinv(Cj[hidden].T),
-                             Aj, Cj))
+                             A if a_varies else A[0], Cj))
             Nf = _floats(_null_space(exact["C"][t][hidden])).reshape(-1, n)
         else:
             Nf = np.eye(n)
         if Nf.shape[0] == 0:  # C_I^T spans R^n: nothing to require
             continue
-        NAt, NCt = Nf @ Aj.T, Nf @ Cj.T
+        NCt = Nf @ Cj.T
         rows_each = Nf.shape[0]
         blk = _Block(ks_.size * rows_each)
         base = np.arange(ks_.size) * rows_each
         for v_, i in zip(*np.nonzero(Nf), strict=True):  # lambda_{r,l}, l = j - 1
             _pair_add(blk, base + v_, lam_col[ks_, as_, js_ - 1, i], Nf[v_, i])
-        for v_, i in zip(*np.nonzero(NAt), strict=True):  # lambda_{r,l+1} (j <= k < N)
-            _pair_add(blk, base + v_, lam_col[ks_, as_, js_, i], -NAt[v_, i])
+        if a_varies:  # (Nf A_j^T)[v, i] for each member's j
+            NAt = np.einsum("vc,tic->tvi", Nf, A)  # (N, rows_each, n)
+            for v_, i in zip(*np.nonzero(NAt[np.unique(js_)].any(axis=0)), strict=True):
+                _pair_add(blk, base + v_, lam_col[ks_, as_, js_, i], -NAt[js_, v_, i])
+        else:
+            NAt = Nf @ A[0].T
+            for v_, i in zip(*np.nonzero(NAt), strict=True):  # lambda_{r,l+1} (j <= k < N)
+                _pair_add(blk, base + v_, lam_col[ks_, as_, js_, i], -NAt[v_, i])
         for v_, b in zip(*np.nonzero(NCt), strict=True):  # the explicit entries
             _pair_add(blk, base + v_, q_pos[ks_, as_, js_, b], -NCt[v_, b])
         equalities.append(blk.without_empty_rows())
@@ -690,16 +699,20 @@ def _cost(control, covariance, *, N: int, n: int, m: int, nw: int, size: int, se
     return P, float(x0 @ Qx @ x0)
 
 
-def _pair_add(block: _Block, rows: np.ndarray, cols: np.ndarray, value: float) -> None:
-    """Add ``value`` at (``rows[i]``, ``cols[i]``) wherever ``cols[i]`` is a variable."""
+def _pair_add(block: _Block, rows: np.ndarray, cols: np.ndarray, value) -> None:
+    """Add ``value`` (or ``value[i]``) at (``rows[i]``, ``cols[i]``) wherever
+    ``cols[i]`` is a variable (and, for an array, ``value[i]`` is not zero)."""
     keep = cols >= 0
+    if np.ndim(value):
+        keep &= value != 0
+        value = value[keep]
     block.add(rows[keep], cols[keep], value)
 
 
 def _implicit_groups(impl: np.ndarray, *, N: int, m: int, by_time: bool = False) -> dict:
     r"""The triples :math:`(k, a, j)`, :math:`1 \le j \le k < N`, grouped by the set of
     outputs :math:`b` whose entry :math:`Q_{(k,a),(j,b)}` is implicit (and by :math:`j`
-    when ``by_time``: a time-varying plant's :math:`C_j`, :math:`A_j`): ``{bytes of the
+    when ``by_time``: a time-varying plant's :math:`C_j`): ``{bytes of the
     boolean mask, then j's one-hot when by_time: (k, a, j) arrays}``."""
     ks, as_, js = np.nonzero(np.broadcast_to(
         (np.arange(N)[None, :] <= np.arange(N)[:, None])[:, None, :]
@@ -775,7 +788,9 @@ class _Recovery:
         has = self.q_pos >= 0
         q_full[has] = z[self.q_pos[has]]
         for ks, as_, js, hidden, pinv, A, C in self.groups:  # j <= k < N: lambda_{r,j} exists
-            rho = lam[ks, as_, js - 1] - lam[ks, as_, js] @ A - q_full[ks, as_, js] @ C
+            after = (lam[ks, as_, js] @ A if A.ndim == 2 else  # A_j, one per member
+                     np.einsum("ri,rij->rj", lam[ks, as_, js], A[js]))
+            rho = lam[ks, as_, js - 1] - after - q_full[ks, as_, js] @ C
             out[(ks * self.m + as_)[:, None], (js * self.p)[:, None] + hidden[None, :]] = \
                 rho @ pinv.T
         return out
