@@ -147,6 +147,7 @@ EXAMPLE_VERDICTS = [
     ("time-varying.toml", True, True),
     ("drops-retransmission.toml", True, True),
     ("drops-no-retransmission.toml", True, True),
+    ("time-varying-solve.toml", True, True),
 ]
 """Every bundled example with its verdict in exact and in structural arithmetic."""
 
