@@ -597,21 +597,15 @@ def _decimals(flat: list) -> tuple[np.ndarray, int] | None:
         return None
     count = len(flat)
     bytes_ = raw.view(np.uint8).reshape(count, width)
-    m = np.empty(count, dtype=np.int64)
-    e = np.empty(count, dtype=np.int64)
-    mantissa_digits = np.empty(count, dtype=np.int64)
-    exponent_digits = np.empty(count, dtype=np.int64)
-    fraction_digits = np.empty(count, dtype=np.int64)
-    minus_e = np.empty(count, dtype=bool)
-    first = np.empty(count, dtype=np.uint8)
+    parts = []
     for lo in range(0, count, _DECIMALS_CHUNK):  # a chunk's columns stay in cache
-        hi = min(count, lo + _DECIMALS_CHUNK)
-        parts = _horner(bytes_[lo:hi])
-        if parts is None:
+        part = _horner(bytes_[lo:lo + _DECIMALS_CHUNK])
+        if part is None:
             return None  # underscores, inf, nan: the general path says what is wrong
-        (m[lo:hi], e[lo:hi], mantissa_digits[lo:hi], exponent_digits[lo:hi],
-         fraction_digits[lo:hi], minus_e[lo:hi]) = parts
-        first[lo:hi] = bytes_[lo:hi, 0]
+        parts.append(part)
+    m, e, mantissa_digits, exponent_digits, fraction_digits, minus_e = (
+        np.concatenate(column) for column in zip(*parts, strict=True))
+    first = bytes_[:, 0]
     if mantissa_digits.max(initial=0) > _DIGIT_CAP or \
             exponent_digits.max(initial=0) > len(str(MAX_EXPONENT)):
         return None

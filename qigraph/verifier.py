@@ -1092,13 +1092,18 @@ class _Certificate:
                                   f"{_show_number(markov.value(g, c, d))}")
         checks.append(f"the {len(self.patterns)} recorded Markov patterns equal "
                       "Struct(C A^g B), recomputed exactly")
-        # sum over 1 <= k <= N-1, 0 <= j < k, j < h <= k of the h - j values of g
+        self._check_count(checks)
+        return self._definition2(checks, self._toeplitz_rows)
+
+    def _check_count(self, checks: list[str]) -> None:
+        """The recorded number of Theorem 1's inequalities, against the sum over
+        1 <= k <= N-1, 0 <= j < k, j < h <= k of the h - j values of g."""
+        N = self.N
         count = (N - 1) * N * (N + 1) * (N + 2) // 24
         if self.inequalities != count:
             raise _Failed(f"{_show_number(self.inequalities)} inequalities recorded, but "
                           f"Theorem 1 has {count} for horizon {N}")
         checks.append(f"Theorem 1 has {count} block inequalities for horizon {N}, as recorded")
-        return self._definition2(checks, self._toeplitz_rows)
 
     def _toeplitz_rows(self, blocks: int) -> list[int]:
         m, p, markov = self.m, self.p, self.markov
@@ -1126,11 +1131,7 @@ class _Certificate:
                                       f"{_show_number(markov.row(h, l, c)[d])}")
         checks.append(f"the {N * (N - 1) // 2} recorded Markov patterns equal "
                       "Struct(C_h A_{h-1} ... A_{l+1} B_l), recomputed exactly")
-        count = (N - 1) * N * (N + 1) * (N + 2) // 24
-        if self.inequalities != count:
-            raise _Failed(f"{_show_number(self.inequalities)} inequalities recorded, but "
-                          f"Theorem 1 has {count} for horizon {N}")
-        checks.append(f"Theorem 1 has {count} block inequalities for horizon {N}, as recorded")
+        self._check_count(checks)
         return self._definition2(checks, self._varying_rows)
 
     def _varying_rows(self, blocks: int) -> list[int]:
