@@ -156,7 +156,8 @@ def check(plant: Plant, structure: InformationStructure, *, method: str = "auto"
     if drops is not None or faults:
         return _with_drops(plant, structure, drops="max" if drops is None else drops,
                            faults=faults, method=method, arithmetic=arithmetic, rtol=rtol,
-                           max_violations=max_violations, rng=rng, samples=samples)
+                           max_violations=max_violations, rng=rng, samples=samples,
+                           progress=progress)
     _check_limit(max_violations)
     if spec is None or not spec.symbolic_plants:
         plant = as_plant(plant)
