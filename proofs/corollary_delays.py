@@ -291,11 +291,18 @@ def _fixed(m: int, p: int, N: int, tally: Tally, *, quick: bool, stats: dict) ->
         + (f"; {api} cases through qg.check and qg.closure" if api else ""))
 
 
+def _plant(qg, seq, *, m: int, p: int):
+    """A plant realizing the lag sequence ``seq`` (a one-state plant with B = C = 0 when no
+    input ever moves an output)."""
+    if seq.size and seq.any():
+        return qg.Plant(*chain_plant(seq))
+    return qg.Plant([[0]], np.zeros((1, m), int), np.zeros((p, 1), int))
+
+
 def _api_fixed(qg, d, seq, N: int, violated: np.ndarray, tally: Tally) -> int:
     """qg.check(corollary) and qg.closure on a plant realizing ``seq``."""
     m, p = d.shape[1:]
-    plant = qg.Plant(*chain_plant(seq)) if seq.size and seq.any() else qg.Plant(
-        [[0]], np.zeros((1, m), int), np.zeros((p, 1), int))
+    plant = _plant(qg, seq, m=m, p=p)
     delta = _delta(seq, N)
     for i, x in enumerate(d):
         st = qg.delays(x, horizon=N)
@@ -434,8 +441,7 @@ def _time_varying(m: int, p: int, N: int, tally: Tally, *, quick: bool, beyond: 
 
 def _api_tv(qg, e, seq, N: int, violated: np.ndarray, tally: Tally) -> int:
     m, p = e.shape[2:]
-    plant = qg.Plant(*chain_plant(seq)) if seq.size and seq.any() else qg.Plant(
-        [[0]], np.zeros((1, m), int), np.zeros((p, 1), int))
+    plant = _plant(qg, seq, m=m, p=p)
     delta = _delta(seq, N)
     for i, x in enumerate(e):
         st = qg.time_varying_delays(list(x), horizon=N)

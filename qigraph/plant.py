@@ -482,14 +482,7 @@ class Plant:
             walk = next(walks)
             if g >= start:
                 value, scale = C @ X, np.abs(C) @ bound
-                lost = walk & ~(scale > 0)
-                if lost.any():
-                    c, d = (int(i) for i in np.argwhere(lost)[0])
-                    raise InvalidInputError(
-                        "arithmetic", expected="Markov parameters whose magnitudes float64 "
-                        "can hold, for numeric arithmetic (exact arithmetic has no such limit)",
-                        found=f"|C| |A|^{g} |B| underflows to 0 at [{c}, {d}], where the "
-                        "plant's graph has a walk")
+                _refuse_underflow(walk & ~(scale > 0), f"|C| |A|^{g} |B|")
                 yield np.abs(value) > rtol * scale
             X, bound = A @ X, np.abs(A) @ bound
             top = bound.max(axis=0, initial=0.0)
@@ -888,14 +881,8 @@ def _time_varying_patterns(plant: Plant, *, arithmetic: str, rtol: float) -> np.
         X, bound, walk = B[l], np.abs(B[l]), walks[1][l]
         for h in range(l + 1, N):
             value, scale = C[h] @ X, np.abs(C[h]) @ bound
-            lost = binary.product(walks[2][h], walk) & ~(scale > 0)
-            if lost.any():
-                c, d = (int(i) for i in np.argwhere(lost)[0])
-                raise InvalidInputError(
-                    "arithmetic", expected="Markov parameters whose magnitudes float64 can "
-                    "hold, for numeric arithmetic (exact arithmetic has no such limit)",
-                    found=f"|C_{h}| |A_{h - 1}| ... |B_{l}| underflows to 0 at [{c}, {d}], "
-                    "where the plant's graph has a walk")
+            _refuse_underflow(binary.product(walks[2][h], walk) & ~(scale > 0),
+                              f"|C_{h}| |A_{h - 1}| ... |B_{l}|")
             out[h, l] = np.abs(value) > rtol * scale
             if h + 1 < N:
                 X, bound, walk = A[h] @ X, np.abs(A[h]) @ bound, binary.product(walks[0][h], walk)
@@ -903,3 +890,14 @@ def _time_varying_patterns(plant: Plant, *, arithmetic: str, rtol: float) -> np.
                 shift = np.where(top > 0, np.frexp(top)[1], 0)
                 X, bound = np.ldexp(X, -shift), np.ldexp(bound, -shift)
     return out
+
+
+def _refuse_underflow(lost: np.ndarray, bound: str) -> None:
+    """Refuse numeric arithmetic where the magnitude bound ``bound`` of a Markov entry
+    underflows to 0 although the plant's graph has a walk there (``lost``)."""
+    if lost.any():
+        c, d = (int(i) for i in np.argwhere(lost)[0])
+        raise InvalidInputError(
+            "arithmetic", expected="Markov parameters whose magnitudes float64 can hold, "
+            "for numeric arithmetic (exact arithmetic has no such limit)",
+            found=f"{bound} underflows to 0 at [{c}, {d}], where the plant's graph has a walk")
