@@ -4,6 +4,7 @@ of the paper's Theorem 1 in each arithmetic."""
 from __future__ import annotations
 
 import math
+import re
 from fractions import Fraction
 
 import numpy as np
@@ -296,3 +297,14 @@ def test_primes_are_the_largest_below_the_limit_until_their_product_exceeds():
     primes = plant_module._primes(100, product_above=10**6)
     assert primes == [97, 89, 83, 79]  # 97 * 89 * 83 = 716539 <= 10**6
     assert plant_module._primes(100, product_above=0) == []
+
+
+@pytest.mark.parametrize("listed, bound", [(False, "|C| |A|^1 |B|"),
+                                           (True, "|C_2| |A_1| ... |B_0|")])
+def test_numeric_arithmetic_refuses_a_markov_bound_that_underflows(listed, bound):
+    """|C| |A| |B| = 1e-300 * 1e-300 underflows where the graph has a walk: refused, never
+    read as a zero pattern (time-invariant and time-varying plants alike)."""
+    A = [[0, "1e-300"], ["1e-300", "1e300"]]
+    plant = qg.Plant([A] * 4 if listed else A, [[1], [0]], [[0, 1]])
+    with pytest.raises(qg.InvalidInputError, match=re.escape(f"{bound} underflows to 0")):
+        qg.check(plant, qg.sensing([[1]], horizon=4), arithmetic="numeric")
